@@ -1,0 +1,18 @@
+# Tests of the VTK pipeline. They render off-screen through OSMesa, so they run without DISPLAY.
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersSources IOXML
+  RenderingCore RenderingOpenGL2)
+include(GoogleTest)
+
+add_executable(sloshsph_viz_tests
+  test_offscreen_context.cpp
+)
+target_link_libraries(sloshsph_viz_tests PRIVATE sloshsph_viz sloshsph_warnings GTest::gtest_main
+  VTK::CommonCore VTK::CommonDataModel VTK::FiltersSources VTK::IOXML VTK::RenderingCore
+  VTK::RenderingOpenGL2)
+vtk_module_autoinit(TARGETS sloshsph_viz_tests MODULES VTK::RenderingOpenGL2)
+target_compile_definitions(sloshsph_viz_tests PRIVATE
+  SLOSHSPH_VIZ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  SLOSHSPH_VIZ_BASELINES="${CMAKE_CURRENT_SOURCE_DIR}/baseline")
+gtest_discover_tests(sloshsph_viz_tests
+  PROPERTIES ENVIRONMENT "DISPLAY="
+  DISCOVERY_TIMEOUT 60)
