@@ -16,6 +16,7 @@ add_library(sloshsph_viz
   src/osmesa_shim.cpp
   src/offscreen_context.cpp
   src/image.cpp
+  src/frame_renderer.cpp
 )
 target_include_directories(sloshsph_viz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

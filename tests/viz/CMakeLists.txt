@@ -4,7 +4,9 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersSources I
 include(GoogleTest)
 
 add_executable(sloshsph_viz_tests
+  test_support.cpp
   test_offscreen_context.cpp
+  test_frame_renderer.cpp
 )
 target_link_libraries(sloshsph_viz_tests PRIVATE sloshsph_viz sloshsph_warnings GTest::gtest_main
   VTK::CommonCore VTK::CommonDataModel VTK::FiltersSources VTK::IOXML VTK::RenderingCore
@@ -12,7 +14,8 @@ target_link_libraries(sloshsph_viz_tests PRIVATE sloshsph_viz sloshsph_warnings 
 vtk_module_autoinit(TARGETS sloshsph_viz_tests MODULES VTK::RenderingOpenGL2)
 target_compile_definitions(sloshsph_viz_tests PRIVATE
   SLOSHSPH_VIZ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  SLOSHSPH_VIZ_BASELINES="${CMAKE_CURRENT_SOURCE_DIR}/baseline")
+  SLOSHSPH_VIZ_BASELINES="${CMAKE_CURRENT_SOURCE_DIR}/baseline"
+  SLOSHSPH_VIZ_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
 gtest_discover_tests(sloshsph_viz_tests
   PROPERTIES ENVIRONMENT "DISPLAY="
   DISCOVERY_TIMEOUT 60)
