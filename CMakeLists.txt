@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because VTK's CMake package needs MPI's C component found first.
+project(sloshsph VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SLOSHSPH_WITH_VIZ "Build the VTK visualisation pipeline (viz/)" ON)
+option(SLOSHSPH_WITH_TESTS "Build the GoogleTest suite" ON)
+option(SLOSHSPH_WITH_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(SLOSHSPH_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+add_library(sloshsph_warnings INTERFACE)
+target_compile_options(sloshsph_warnings INTERFACE -Wall -Wextra -Wpedantic)
+add_library(sloshsph_optimisation INTERFACE)
+if(SLOSHSPH_NATIVE)
+  target_compile_options(sloshsph_optimisation INTERFACE -march=native)
+endif()
+
+add_subdirectory(solver)
+if(SLOSHSPH_WITH_VIZ)
+  add_subdirectory(viz)
+endif()
+add_subdirectory(apps)
+
+if(SLOSHSPH_WITH_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SLOSHSPH_WITH_BENCH)
+  add_subdirectory(bench)
+endif()

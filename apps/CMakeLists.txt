@@ -1,0 +1,6 @@
+add_executable(sloshsph main.cpp run_command.cpp progress.cpp)
+target_link_libraries(sloshsph PRIVATE sloshsph_solver sloshsph_warnings sloshsph_optimisation)
+if(TARGET sloshsph_viz)
+  target_link_libraries(sloshsph PRIVATE sloshsph_viz)
+  target_compile_definitions(sloshsph PRIVATE SLOSHSPH_HAVE_VIZ)
+endif()

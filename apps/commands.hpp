@@ -1,0 +1,9 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace sloshsph::app {
+
+int run_command(const std::vector<std::string>& args);
+
+}  // namespace sloshsph::app

@@ -1,0 +1,36 @@
+// sloshsph command line: thin dispatch to the subcommands.
+#include "commands.hpp"
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace {
+
+const char* kUsage = R"(sloshsph - SPH fuel sloshing in wing tanks
+
+usage:
+  sloshsph run CASE.json [--out DIR] [--set path.to.key=value ...] [--threads N]
+      Run a case. Outputs (resolved.json, summary.json, CSV histories and whatever the
+      case's "output" section asks for) go to DIR (default: runs/<case name>).
+      --set overrides any case key, e.g. --set resolution.dx=0.01 --set phases.1.duration=2
+  sloshsph --help
+
+exit codes: 0 done, 1 runtime error, 2 invalid case or arguments, 3 blow-up (run stopped)
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string command = args[0];
+  args.erase(args.begin());
+  if (command == "run") return sloshsph::app::run_command(args);
+  std::fprintf(stderr, "error: unknown command \"%s\" (see sloshsph --help)\n", command.c_str());
+  return 2;
+}

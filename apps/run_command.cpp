@@ -1,0 +1,168 @@
+// `sloshsph run`: validate the case, build the run, attach what the case asks for, run it.
+#include "commands.hpp"
+#include "progress.hpp"
+#include "sloshsph/case.hpp"
+#include "sloshsph/guard.hpp"
+#include "sloshsph/run.hpp"
+
+#ifdef SLOSHSPH_HAVE_VIZ
+#include "sloshsph/viz/output_plan.hpp"
+#endif
+
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+
+namespace sloshsph::app {
+namespace {
+
+struct RunArguments {
+  std::string case_file;
+  std::optional<std::filesystem::path> out;
+  std::vector<std::string> overrides;
+  int threads = 0;
+};
+
+RunArguments parse_arguments(const std::vector<std::string>& args) {
+  RunArguments a;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
+      return args[++i];
+    };
+    if (arg == "--out") {
+      a.out = value();
+    } else if (arg == "--set") {
+      a.overrides.push_back(value());
+    } else if (arg == "--threads") {
+      a.threads = std::stoi(value());
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw ConfigError(arg, "unknown option (see sloshsph --help)");
+    } else if (a.case_file.empty()) {
+      a.case_file = arg;
+    } else {
+      throw ConfigError(arg, "only one case file expected");
+    }
+  }
+  if (a.case_file.empty()) throw ConfigError("run", "expects a case file: sloshsph run CASE.json");
+  return a;
+}
+
+void write_json(const std::filesystem::path& file, const Json& value) {
+  std::ofstream out(file);
+  out << value.dump(2) << '\n';
+}
+
+void print_summary(const TankRun& run, const Json& summary) {
+  std::printf("\nsummary of %s\n", run.spec().name.c_str());
+  std::printf("  fluid particles          %zu (walls %zu)\n", run.state().fluid.size(), run.state().walls.size());
+  std::printf("  steps                    %llu, smallest dt %.3e s\n",
+              static_cast<unsigned long long>(run.state().step), run.state().min_dt);
+  std::printf("  wall time                %.2f s\n", summary["wall_seconds"].get<double>());
+  std::printf("  particle-steps per s     %.3e\n", summary["particle_steps_per_second"].get<double>());
+  std::printf("  largest |rho/rho0 - 1|   %.4f %%\n", 100.0 * run.state().max_compression);
+  for (const auto& report : run.phase_reports()) {
+    if (report.fill_fractions.size() < 2) continue;
+    std::printf("  fill fractions at end of %s:", report.name.c_str());
+    for (std::size_t c = 0; c < report.fill_fractions.size(); ++c) {
+      std::printf(" %s %.3f", run.spec().geometry.compartment_names[c].c_str(), report.fill_fractions[c]);
+    }
+    std::printf("\n");
+  }
+  if (summary.contains("peak_skin_pressure") && summary.contains("pressure_samples") &&
+      summary["pressure_samples"].get<std::size_t>() > 0) {
+    std::printf("  peak |pressure| per skin (Pa at s):\n");
+    for (const auto& [name, peak] : summary["peak_skin_pressure"].items()) {
+      std::printf("    %-6s %11.1f at %.3f\n", name.c_str(), peak["peak_pressure_pa"].get<double>(),
+                  peak["time_s"].get<double>());
+    }
+  }
+  if (summary.contains("analytic_check")) {
+    std::printf("  full-compartment check %s: relative L2 error %.4f\n",
+                summary["analytic_check"]["compartment"].get<std::string>().c_str(),
+                summary["analytic_check"]["relative_l2_error"].get<double>());
+  }
+  if (summary.contains("hydrostatic_profile_max_relative_deviation")) {
+    std::printf("  hydrostatic profile: largest deviation %.4f\n",
+                summary["hydrostatic_profile_max_relative_deviation"].get<double>());
+  }
+}
+
+}  // namespace
+
+int run_command(const std::vector<std::string>& args) {
+  RunArguments arguments;
+  CaseSpec spec;
+#ifdef SLOSHSPH_HAVE_VIZ
+  viz::OutputPlan viz_plan;
+#endif
+  try {
+    arguments = parse_arguments(args);
+    Json document = load_json_file(arguments.case_file);
+    for (const auto& o : arguments.overrides) apply_override(document, o);
+    OutputSectionHook hook;
+#ifdef SLOSHSPH_HAVE_VIZ
+    hook = [&](ConfigNode& output) { viz_plan = viz::OutputPlan::parse(output); };
+#endif
+    spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path(), hook);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  if (arguments.threads > 0) omp_set_num_threads(arguments.threads);
+
+  try {
+    const std::filesystem::path out = arguments.out ? *arguments.out : std::filesystem::path("runs") / spec.name;
+    TankRun run(spec);
+    spec.resolved["derived"]["fluid_particles"] = run.state().fluid.size();
+    spec.resolved["derived"]["wall_particles"] = run.state().walls.size();
+    spec.resolved["derived"]["threads"] = omp_get_max_threads();
+    if (run.state().fluid.size() == 0) {
+      std::fprintf(stderr, "error: /fill: the fill places no fluid particles\n");
+      return 2;
+    }
+    std::filesystem::create_directories(out);
+    write_json(out / "resolved.json", spec.resolved);
+    std::fprintf(stderr, "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %.3g m/s, %d threads -> %s\n",
+                 spec.name.c_str(), run.state().fluid.size(), run.state().walls.size(), spec.model.dx,
+                 spec.model.c0, omp_get_max_threads(), out.string().c_str());
+    attach_case_analyzers(run, out);
+#ifdef SLOSHSPH_HAVE_VIZ
+    for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
+#endif
+    ProgressPrinter printer(spec.output.log_interval);
+    int status = 0;
+    try {
+      run.run([&](const ProgressInfo& info) { printer(info); });
+    } catch (const BlowUp& e) {
+      printer.finish();
+      std::fprintf(stderr, "error: %s\n", e.what());
+      status = 3;
+    }
+    printer.finish();
+    Json summary = run.summary();
+    summary["status"] = status == 0 ? "finished" : "blow-up";
+    write_json(out / "summary.json", summary);
+    print_summary(run, summary);
+#ifdef SLOSHSPH_HAVE_VIZ
+    if (status == 0) {
+      for (const auto& line : viz_plan.finish_run(out)) std::printf("  %s\n", line.c_str());
+    }
+#endif
+    std::printf("  outputs in %s\n", out.string().c_str());
+    return status;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace sloshsph::app

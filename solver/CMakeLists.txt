@@ -1,0 +1,21 @@
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# The physics library: Eigen, OpenMP and JSON only (HDF5 for checkpoints); never VTK.
+add_library(sloshsph_solver
+  src/analysis.cpp
+  src/body_force.cpp
+  src/case.cpp
+  src/config.cpp
+  src/geometry.cpp
+  src/guard.cpp
+  src/integrator.cpp
+  src/rates.cpp
+  src/run.cpp
+  src/scene.cpp
+)
+target_include_directories(sloshsph_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sloshsph_solver
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+  PRIVATE sloshsph_warnings sloshsph_optimisation)

@@ -1,0 +1,156 @@
+#pragma once
+// Analyzers: solver-side observers that see the full state after every step (so they can
+// average over a sampling window) and write time histories. None of them changes the state.
+#include "sloshsph/case.hpp"
+#include "sloshsph/config.hpp"
+#include "sloshsph/scene.hpp"
+#include "sloshsph/state.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace sloshsph {
+
+class Analyzer {
+ public:
+  virtual ~Analyzer() = default;
+  virtual void begin_phase(const PhaseSpec& /*phase*/, const SimulationState<2>& /*state*/) {}
+  // body_force: the body force per unit mass at state.time.
+  virtual void after_step(const SimulationState<2>& state, const Point2& body_force) = 0;
+  virtual void end_phase(const SimulationState<2>& /*state*/) {}
+  virtual void summarise(Json& /*summary*/) const {}
+};
+
+// Fluid mass, and mass-weighted position sums, per compartment by current position.
+struct CompartmentTally {
+  std::vector<double> mass;
+  std::vector<Point2> moment;  // sum of m x
+  double total_mass = 0.0;
+  Point2 total_moment = Point2::Zero();
+};
+CompartmentTally tally_compartments(const TankGeometry& geometry, const ParticleSet<2>& fluid);
+
+// Time-averaged wall-normal force per unit length on each compartment's upper and lower skin,
+// written to pressures.csv; optionally the full-compartment analytic check to analytic_check.csv.
+class SkinPressureSampler final : public Analyzer {
+ public:
+  SkinPressureSampler(const TankGeometry& geometry, std::vector<SkinSegment> segments, double every,
+                      const std::filesystem::path& directory, const std::string& analytic_compartment);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
+  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void summarise(Json& summary) const override;
+  double analytic_relative_l2() const;
+
+ private:
+  void write_row(const SimulationState<2>& state);
+
+  const TankGeometry& geometry_;
+  std::vector<SkinSegment> segments_;
+  double every_;
+  std::ofstream csv_;
+  std::ofstream check_csv_;
+  int check_compartment_ = -1;
+  bool recording_ = false;
+  std::string phase_;
+  double window_start_ = 0.0, window_time_ = 0.0;
+  std::vector<double> force_time_;  // integral of normal force over the window, per segment
+  double body_normal_time_ = 0.0;   // integral of the body force's normal (y) component
+  std::vector<double> peak_;
+  std::vector<double> peak_time_;
+  double error2_ = 0.0, reference2_ = 0.0;
+  std::size_t rows_ = 0;
+};
+
+// Centre of gravity of all fluid and of each compartment's fluid (cog.csv), and each
+// compartment's fluid mass and fill fraction (compartments.csv).
+class CentreOfGravitySampler final : public Analyzer {
+ public:
+  CentreOfGravitySampler(const TankGeometry& geometry, double rho0, double every,
+                         const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
+  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+
+ private:
+  const TankGeometry& geometry_;
+  double rho0_;
+  double every_;
+  std::vector<double> areas_;
+  std::ofstream cog_csv_, compartments_csv_;
+  bool recording_ = false;
+  double next_ = 0.0;
+};
+
+// Surge front of a dam break: the largest x of the fluid, and the column height at the
+// inboard wall (front.csv).
+class SurgeFrontTracker final : public Analyzer {
+ public:
+  SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
+  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+
+ private:
+  double dx_;
+  double every_;
+  std::ofstream csv_;
+  bool recording_ = false;
+  double next_ = 0.0;
+};
+
+// Kinetic and potential energy of the fluid in the tank frame (energy.csv).
+class EnergyTracker final : public Analyzer {
+ public:
+  EnergyTracker(const Point2& gravity, double every, const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
+  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void summarise(Json& summary) const override;
+
+ private:
+  Point2 gravity_;
+  double every_;
+  std::ofstream csv_;
+  std::string phase_;
+  double next_ = 0.0;
+  double max_kinetic_ = 0.0, last_kinetic_ = 0.0;
+  double first_total_ = 0.0, last_total_ = 0.0;
+  bool have_first_ = false;
+};
+
+struct Energy {
+  double kinetic = 0.0, potential = 0.0;
+};
+Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity);
+
+// Front position: largest x among fluid particles that have a fluid neighbour within 2 dx
+// (an isolated droplet ahead of the surge does not count).
+double surge_front(const ParticleSet<2>& fluid, double dx);
+
+// Binned pressure against height at the end of the run next to rho0 |g| (surface - y)
+// (profile.csv); the summary gets the largest relative deviation in the interior.
+class PressureProfile final : public Analyzer {
+ public:
+  PressureProfile(const TankGeometry& geometry, double rho0, double gravity, double h, int bins,
+                  const std::filesystem::path& directory);
+  void after_step(const SimulationState<2>&, const Point2&) override {}
+  void end_phase(const SimulationState<2>& state) override;
+  void summarise(Json& summary) const override;
+
+ private:
+  const TankGeometry& geometry_;
+  double rho0_, gravity_, h_;
+  int bins_;
+  std::filesystem::path file_;
+  double worst_deviation_ = 0.0;
+};
+
+struct ProfileBin {
+  double y = 0.0, pressure = 0.0, hydrostatic = 0.0;
+  std::size_t count = 0;
+};
+// Interior fluid (at least 3 h from walls and the surface) binned by height.
+std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const ParticleSet<2>& fluid,
+                                         double rho0, double gravity, double h, int bins);
+
+}  // namespace sloshsph

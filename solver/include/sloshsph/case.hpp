@@ -1,0 +1,70 @@
+#pragma once
+// A case file, validated and resolved: every parameter with its default filled in and every
+// derived value (dx, h, c0, wall strength, particle counts) computed, ready to build a run.
+#include "sloshsph/body_force.hpp"
+#include "sloshsph/config.hpp"
+#include "sloshsph/geometry.hpp"
+#include "sloshsph/integrator.hpp"
+#include "sloshsph/model.hpp"
+#include "sloshsph/scene.hpp"
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace sloshsph {
+
+struct PhaseSpec {
+  std::string name;
+  double duration = 0.0;
+  // Tank acceleration along the span (x, positive outboard) and normal (y, positive up) axes.
+  std::shared_ptr<const Signal> span;
+  std::shared_ptr<const Signal> normal;
+  double peak_acceleration = 0.0;  // largest |tank acceleration| the signals reach (m/s^2)
+  bool record = true;              // whether analyzers write this phase's histories
+  double damping_time = 0.0;       // settling aid: velocity decay time constant (0: none)
+};
+
+struct OutputSpec {
+  double log_interval = 10.0;     // seconds of wall time between log lines when not a terminal
+  double pressures_every = 0.0;   // 0: not written
+  double cog_every = 0.0;
+  double front_every = 0.0;
+  double energy_every = 0.0;
+  int profile_bins = 0;           // hydrostatic pressure profile at the end; 0: not written
+  std::string analytic_compartment;  // e.g. "C01": full-compartment check; empty: none
+};
+
+struct CaseSpec {
+  std::string name;
+  std::string description;
+  std::string geometry_type;
+  TankGeometry geometry;
+  FillSpec fill;
+  double gravity = 9.81;
+  double dihedral_deg = 0.0;
+  Point2 gravity_vector = Point2(0.0, -9.81);
+  double wall_spacing = 0.005;
+  double fluid_height = 0.0;
+  double expected_max_speed = 0.0;
+  ModelParameters model;
+  TimeStepControl time;
+  double max_density_deviation = 0.05;
+  double domain_margin = 0.0;
+  std::vector<PhaseSpec> phases;
+  OutputSpec output;
+  Json resolved;  // the case as run: defaults and derived values filled in
+};
+
+// Hook for sections other libraries own (viz's output.frames etc.), called on the "output"
+// node before unknown keys are rejected.
+using OutputSectionHook = std::function<void(ConfigNode& output)>;
+
+// Validates and resolves; throws ConfigError naming the JSON path of the first problem.
+// case_dir resolves relative file names (acceleration tables).
+CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
+                    const OutputSectionHook& output_hook = {});
+
+}  // namespace sloshsph

@@ -1,0 +1,60 @@
+#pragma once
+// 2-D tank geometry: a closed outline polygon, internal ribs, and the span stations that
+// split the tank into compartments. Generators build the standard shapes from a few numbers.
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace sloshsph {
+
+using Point2 = Eigen::Vector2d;
+using Polyline2 = std::vector<Point2>;
+
+struct TankGeometry {
+  Polyline2 outline;            // closed polygon, counter-clockwise, last vertex != first
+  std::vector<Polyline2> ribs;  // internal wall pieces, open polylines
+  std::vector<double> stations;  // compartment c spans stations[c] <= x < stations[c + 1]
+  std::vector<std::string> compartment_names;
+
+  std::size_t compartment_count() const { return stations.empty() ? 0 : stations.size() - 1; }
+  double area() const;
+  bool inside(const Point2& p) const;
+  // Distance from p to the nearest wall (outline edge or rib).
+  double distance_to_walls(const Point2& p) const;
+  // -1 outside the stations.
+  int compartment_of(const Point2& p) const;
+  double compartment_width(std::size_t c) const { return stations[c + 1] - stations[c]; }
+  // The compartment's polygon: the outline clipped to its station interval.
+  Polyline2 compartment_outline(std::size_t c) const;
+  void bounds(Point2& lower, Point2& upper) const;
+};
+
+struct BoxTankSpec {
+  double width = 1.0;
+  double height = 1.0;
+};
+TankGeometry make_box_tank(const BoxTankSpec& spec);
+
+// The study's wing-tank section: straight lower skin, upper skin tapering linearly, ribs
+// equally spaced with gaps at both skins, lightening holes at mid-height in the outboard ribs.
+struct WingTankSpec {
+  double length = 9.0;
+  double root_height = 0.60;   // inboard end (x = 0)
+  double tip_height = 0.40;    // outboard end (x = length)
+  int rib_count = 9;
+  std::vector<double> gap_fractions;  // per rib, of the local rib height; empty: default_gap
+  double default_gap = 0.06;
+  int ribs_with_holes = 4;            // counted from the outboard end
+  double hole_fraction = 0.06;        // hole height as a fraction of the local rib height
+  double height_at(double x) const { return root_height + (tip_height - root_height) * x / length; }
+};
+TankGeometry make_wing_tank(const WingTankSpec& spec);
+
+// Polygon helpers.
+double polygon_area(const Polyline2& polygon);  // signed, positive when counter-clockwise
+// The part of polygon where direction . p <= level (Sutherland-Hodgman against one half-plane).
+Polyline2 clip_below(const Polyline2& polygon, const Point2& direction, double level);
+double segment_distance(const Point2& p, const Point2& a, const Point2& b);
+
+}  // namespace sloshsph

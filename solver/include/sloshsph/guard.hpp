@@ -1,0 +1,29 @@
+#pragma once
+// Blow-up guard: stops a run that has gone unphysical, naming where and what.
+#include "sloshsph/state.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace sloshsph {
+
+class BlowUp : public std::runtime_error {
+ public:
+  explicit BlowUp(const std::string& what) : std::runtime_error(what) {}
+};
+
+template <int Dim>
+struct BlowUpGuard {
+  double rho0 = 1000.0;
+  double max_density_deviation = 0.05;  // |rho/rho0 - 1| above this stops the run
+  Vec<Dim> domain_lower = Vec<Dim>::Constant(-1e30);
+  Vec<Dim> domain_upper = Vec<Dim>::Constant(1e30);
+
+  // Throws BlowUp; also updates state.max_compression.
+  void check(SimulationState<Dim>& state) const;
+};
+
+extern template struct BlowUpGuard<2>;
+extern template struct BlowUpGuard<3>;
+
+}  // namespace sloshsph

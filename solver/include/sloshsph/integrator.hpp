@@ -1,0 +1,63 @@
+#pragma once
+// Kick-drift-kick (velocity Verlet) time integration with one rate evaluation per step and an
+// adaptive time step. The integrator is the only code that advances time.
+#include "sloshsph/body_force.hpp"
+#include "sloshsph/cell_list.hpp"
+#include "sloshsph/eos.hpp"
+#include "sloshsph/guard.hpp"
+#include "sloshsph/rates.hpp"
+#include "sloshsph/state.hpp"
+
+#include <limits>
+
+namespace sloshsph {
+
+struct TimeStepControl {
+  double cfl = 0.2;             // dt <= cfl h / (c0 + max |v|)
+  double force_factor = 0.25;   // dt <= force_factor sqrt(h / max |a|)
+  double viscous_factor = 0.125;  // dt <= viscous_factor h^2 / nu
+  double max_dt = std::numeric_limits<double>::infinity();
+  int reorder_every = 20;       // steps between re-sorting the fluid arrays by cell (0: never)
+};
+
+template <int Dim>
+class Integrator {
+ public:
+  Integrator(const ModelParameters& model, const TimeStepControl& control, const BlowUpGuard<Dim>& guard);
+
+  // Builds the neighbour grids, sets pressures and evaluates the rates at the current state.
+  void initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force);
+  // The largest stable dt for the state's current rates.
+  double stable_dt(const SimulationState<Dim>& state) const;
+  // Advances the state by dt (time, step, particles), then runs the blow-up guard.
+  void step(SimulationState<Dim>& state, const BodyForce<Dim>& body_force, double dt);
+
+  // Velocity damping with time constant tau (0: none), an aid for settling phases only: it
+  // removes the kinetic energy of start-up transients, and is not physics.
+  void set_damping_time(double tau) { damping_time_ = tau; }
+
+  const RateEvaluator<Dim>& rates() const { return rates_; }
+  const TaitEos& eos() const { return eos_; }
+  const CellList<Dim>& fluid_cells() const { return fluid_cells_; }
+
+ private:
+  void half_kick(ParticleSet<Dim>& fluid, double half_dt) const;
+  void update_pressure(ParticleSet<Dim>& fluid) const;
+  void rebuild_neighbours(SimulationState<Dim>& state);
+
+  ModelParameters model_;
+  TimeStepControl control_;
+  BlowUpGuard<Dim> guard_;
+  TaitEos eos_;
+  RateEvaluator<Dim> rates_;
+  CellList<Dim> fluid_cells_;
+  CellList<Dim> wall_cells_;
+  ParticleSet<Dim> scratch_;
+  bool walls_indexed_ = false;
+  double damping_time_ = 0.0;
+};
+
+extern template class Integrator<2>;
+extern template class Integrator<3>;
+
+}  // namespace sloshsph

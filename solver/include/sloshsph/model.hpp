@@ -1,0 +1,26 @@
+#pragma once
+// Parameters of the discretised physics, resolved from the case (derived values filled in).
+#include "sloshsph/kernels.hpp"
+
+namespace sloshsph {
+
+enum class WallModel { lennard_jones };
+
+struct ModelParameters {
+  KernelType kernel = KernelType::wendland_c2;
+  double dx = 0.01;        // initial particle spacing
+  double h = 0.013;        // smoothing length
+  double rho0 = 1000.0;    // reference density
+  double c0 = 20.0;        // numerical speed of sound
+  double alpha = 0.02;     // Monaghan artificial viscosity
+  double mu = 0.0;         // dynamic viscosity for the laminar term (Pa s)
+  bool density_diffusion = false;
+  double delta = 0.1;
+  bool hydrostatic_correction = true;
+  WallModel wall_model = WallModel::lennard_jones;
+  double wall_strength = 1.0;  // Lennard-Jones D (m^2/s^2)
+  double wall_r0 = 0.005;      // Lennard-Jones cut-off distance
+  double support() const { return 2.0 * h; }
+};
+
+}  // namespace sloshsph

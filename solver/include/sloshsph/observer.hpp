@@ -1,0 +1,44 @@
+#pragma once
+// Analyzer role (HOOMD-blue): something that looks at the run on a trigger and never changes it.
+#include "sloshsph/view.hpp"
+
+#include <memory>
+
+namespace sloshsph {
+
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void begin(const SceneInfo& /*scene*/) {}
+  virtual void observe(const FrameState& state) = 0;
+  virtual void end(const FrameState& /*final_state*/) {}
+};
+
+// Fires every `period` seconds of simulated time (period 0: every step). Firing times are
+// start + k * period, computed afresh each time so that no rounding accumulates.
+class PeriodicTrigger {
+ public:
+  explicit PeriodicTrigger(double period, double start = 0.0) : period_(period), start_(start) {}
+  bool due(double time) const { return period_ <= 0.0 || time >= next_time() - tolerance(); }
+  void advance(double time) {
+    if (period_ <= 0.0) return;
+    while (next_time() <= time + tolerance()) ++fired_;
+  }
+  double period() const { return period_; }
+  double next_time() const { return start_ + static_cast<double>(fired_) * period_; }
+  long long fired() const { return fired_; }
+  void restore(double start, long long fired) { start_ = start, fired_ = fired; }
+
+ private:
+  double tolerance() const { return 1e-9 * period_; }
+  double period_;
+  double start_;
+  long long fired_ = 0;
+};
+
+struct ScheduledObserver {
+  std::unique_ptr<Observer> observer;
+  PeriodicTrigger trigger;
+};
+
+}  // namespace sloshsph

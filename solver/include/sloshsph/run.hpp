@@ -1,0 +1,87 @@
+#pragma once
+// A run of one case: builds the particles, then takes the phases in order, stepping the
+// integrator and calling analyzers every step and observers on their triggers.
+#include "sloshsph/analysis.hpp"
+#include "sloshsph/case.hpp"
+#include "sloshsph/integrator.hpp"
+#include "sloshsph/observer.hpp"
+#include "sloshsph/state.hpp"
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace sloshsph {
+
+struct ProgressInfo {
+  std::string phase;
+  std::size_t phase_index = 0, phase_count = 0;
+  double time = 0.0, duration = 0.0;  // on the phase clock
+  std::uint64_t step = 0;
+  double wall_seconds = 0.0;          // since run() started
+  double steps_per_second = 0.0;
+  double eta_seconds = 0.0;           // for the remaining phases
+  std::size_t particles = 0;
+};
+using ProgressCallback = std::function<void(const ProgressInfo&)>;
+
+struct PhaseReport {
+  std::string name;
+  std::vector<double> fill_fractions;  // per compartment at the end of the phase
+};
+
+class TankRun {
+ public:
+  explicit TankRun(const CaseSpec& spec);
+
+  const CaseSpec& spec() const { return spec_; }
+  SimulationState<2>& state() { return state_; }
+  const SimulationState<2>& state() const { return state_; }
+  const SceneInfo& scene() const { return scene_; }
+  const std::vector<SkinSegment>& segments() const { return segments_; }
+  std::size_t current_phase() const { return phase_index_; }
+
+  void add_analyzer(std::unique_ptr<Analyzer> analyzer) { analyzers_.push_back(std::move(analyzer)); }
+  void add_observer(ScheduledObserver observer) { observers_.push_back(std::move(observer)); }
+  // Checked every step; when set, run() returns early with the state consistent.
+  void set_stop_flag(const std::atomic<bool>* flag) { stop_flag_ = flag; }
+
+  // Runs the remaining phases (or up to max_steps steps); returns true if all phases finished.
+  bool run(const ProgressCallback& progress = {}, std::uint64_t max_steps = 0);
+
+  FrameState frame_state() const;
+  // steps, wall time, particle-steps per second, compression, per-phase reports, analyzers.
+  Json summary() const;
+  const std::vector<PhaseReport>& phase_reports() const { return reports_; }
+  const Integrator<2>& integrator() const { return integrator_; }
+  std::size_t fill_particles() const { return state_.fluid.size(); }
+
+ private:
+  void begin_phase();
+  void end_phase();
+  void notify_observers(bool force);
+
+  CaseSpec spec_;
+  SimulationState<2> state_;
+  std::vector<SkinSegment> segments_;
+  SceneInfo scene_;
+  Integrator<2> integrator_;
+  BodyForce<2> body_force_;
+  std::size_t phase_index_ = 0;
+  bool phase_started_ = false;
+  std::vector<std::unique_ptr<Analyzer>> analyzers_;
+  std::vector<ScheduledObserver> observers_;
+  std::vector<PhaseReport> reports_;
+  const std::atomic<bool>* stop_flag_ = nullptr;
+  double wall_seconds_ = 0.0;
+  std::uint64_t steps_run_ = 0;
+  bool observers_begun_ = false;
+};
+
+// The analyzers the case's "output" section asks for, writing into directory.
+void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory);
+
+BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase);
+
+}  // namespace sloshsph

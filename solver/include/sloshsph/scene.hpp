@@ -1,0 +1,56 @@
+#pragma once
+// Turning a tank geometry into particles: wall particles along every wall line, and fluid
+// particles on a lattice filling the tank to a level or in given blocks.
+#include "sloshsph/eos.hpp"
+#include "sloshsph/geometry.hpp"
+#include "sloshsph/particles.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sloshsph {
+
+// A stretch of skin whose pressure is measured: the upper or lower skin of one compartment.
+// Wall particle segment ids index this list: 2 c for the upper skin, 2 c + 1 for the lower.
+struct SkinSegment {
+  std::string name;  // "C01_U"
+  int compartment = 0;
+  bool upper = false;
+  double length = 0.0;  // wall length the segment's particles represent
+};
+
+std::vector<SkinSegment> skin_segments(const TankGeometry& geometry);
+
+// Samples every outline edge and rib at about `spacing`, giving each outline particle its
+// inward normal and its skin segment (outline edges facing mostly up or down are skins).
+// Adds each particle's share of wall length to its segment's length.
+void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,
+                 std::vector<SkinSegment>& segments);
+
+struct Block {
+  Point2 lower, upper;
+};
+
+struct FillSpec {
+  double dx = 0.01;
+  double clearance = 0.005;         // minimum distance from any wall
+  std::optional<double> fraction;   // fill the tank to this fraction of its area...
+  std::vector<Block> blocks;        // ...or fill these rectangles
+};
+
+struct FillResult {
+  std::size_t particles = 0;
+  double level = 0.0;        // free-surface level along `up`
+  double fluid_height = 0.0;  // extent of the fluid along `up`
+};
+
+// Lattice of spacing dx (cell centres), inside the tank, at least `clearance` from walls,
+// below the level. Densities start hydrostatic for gravity `g` along -up, masses rho dx^2.
+FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
+                       double gravity, const TaitEos& eos, ParticleSet<2>& fluid);
+
+// The level (along up) below which `fraction` of the tank's area lies.
+double fill_level(const TankGeometry& geometry, const Point2& up, double fraction);
+
+}  // namespace sloshsph

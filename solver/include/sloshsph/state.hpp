@@ -1,0 +1,20 @@
+#pragma once
+#include "sloshsph/particles.hpp"
+
+#include <cstdint>
+
+namespace sloshsph {
+
+// Everything that defines where a run is. The integrator advances it; observers only read it.
+template <int Dim>
+struct SimulationState {
+  ParticleSet<Dim> fluid;
+  ParticleSet<Dim> walls;
+  double time = 0.0;          // time on the current phase's clock
+  std::uint64_t step = 0;     // steps taken in the whole run
+  double dt = 0.0;            // the last step's dt
+  double max_compression = 0.0;  // largest |rho/rho0 - 1| seen so far
+  double min_dt = 0.0;        // smallest dt taken so far (0: none yet)
+};
+
+}  // namespace sloshsph

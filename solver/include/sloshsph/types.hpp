@@ -1,0 +1,17 @@
+#pragma once
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace sloshsph {
+
+// The spatial dimension is a template parameter throughout the core, so 3-D follows by
+// instantiating Dim = 3, not by copying code.
+template <int Dim>
+using Vec = Eigen::Matrix<double, Dim, 1>;
+
+using Index = std::uint32_t;
+
+enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1 };
+
+}  // namespace sloshsph

@@ -1,0 +1,54 @@
+#pragma once
+// Read-only views of the solver's state for observers (analysis, VTK export, rendering).
+// Observers see the run through these and never change it; the solver never knows who looks.
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sloshsph {
+
+// Structure-of-arrays view of one particle set. Vector quantities are stored particle-major
+// (x0, y0, x1, y1, ... in 2-D), dim values per particle. Pointers stay valid only during the
+// observe() call that received them.
+struct ParticleView {
+  int dim = 2;
+  std::size_t count = 0;
+  const double* position = nullptr;  // count * dim
+  const double* velocity = nullptr;  // count * dim
+  const double* density = nullptr;   // count
+  const double* pressure = nullptr;  // count
+  const double* mass = nullptr;      // count
+  const std::int32_t* origin = nullptr;  // compartment index the particle started in, -1 if none
+  const std::int64_t* id = nullptr;      // stable particle id
+};
+
+struct CompartmentInfo {
+  std::string name;                       // "C01" ... "C10"
+  std::vector<Eigen::Vector3d> outline;   // closed polygon (z = 0 in 2-D)
+  Eigen::Vector3d lower{0, 0, 0};         // bounding box
+  Eigen::Vector3d upper{0, 0, 0};
+};
+
+// What does not change during a run: the walls to draw and the compartments to colour.
+struct SceneInfo {
+  int dim = 2;
+  std::string case_name;
+  std::vector<std::vector<Eigen::Vector3d>> wall_polylines;  // tank outline and ribs
+  std::vector<CompartmentInfo> compartments;                 // empty for scenes without them
+  Eigen::Vector3d domain_lower{0, 0, 0};
+  Eigen::Vector3d domain_upper{0, 0, 0};
+};
+
+struct FrameState {
+  double time = 0.0;          // simulated time in the current phase's clock (s)
+  std::string phase;          // "settle", "gust", "run"
+  std::size_t step = 0;
+  ParticleView fluid;
+  Eigen::Vector3d centre_of_gravity{0, 0, 0};
+  std::vector<double> compartment_mass;  // fluid mass now inside each compartment (per unit depth)
+};
+
+}  // namespace sloshsph

@@ -1,0 +1,316 @@
+#include "sloshsph/case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+namespace sloshsph {
+namespace {
+
+constexpr double kStandardGravity = 9.80665;
+
+struct SignalWithPeak {
+  std::shared_ptr<const Signal> signal;
+  double peak = 0.0;
+};
+
+SignalWithPeak parse_signal(ConfigNode node) {
+  const std::string type = node.choice("type", "none", {"none", "decaying_sine", "sine", "step"});
+  SignalWithPeak out;
+  if (type == "none") {
+    out.signal = std::make_shared<ZeroSignal>();
+  } else if (type == "decaying_sine" || type == "sine") {
+    const double amplitude = node.required_number("amplitude_g") * kStandardGravity;
+    const double frequency = node.required_number("frequency", Range::positive());
+    const double decay = type == "sine" ? std::numeric_limits<double>::infinity()
+                                        : node.number("decay_time", 1.0, Range::positive());
+    const double phase = node.number("phase", 0.0);
+    const bool squared = node.boolean("squared", false);
+    out.signal = std::make_shared<DecayingSinusoid>(amplitude, frequency, decay, phase, squared ? 2 : 1);
+    out.peak = std::abs(amplitude);
+  } else {
+    const double amplitude = node.required_number("amplitude_g") * kStandardGravity;
+    const double start = node.number("start", 0.0, Range::non_negative());
+    const double ramp = node.number("ramp", 0.0, Range::non_negative());
+    out.signal = std::make_shared<StepSignal>(amplitude, start, ramp);
+    out.peak = std::abs(amplitude);
+  }
+  node.finish();
+  return out;
+}
+
+// CSV with a header naming t, a_span, a_normal (m/s^2); linearly interpolated.
+void read_acceleration_table(const std::filesystem::path& file, const std::string& json_path,
+                             PhaseSpec& phase) {
+  std::ifstream in(file);
+  if (!in) throw ConfigError(json_path, "cannot open acceleration table " + file.string());
+  std::string line;
+  std::getline(in, line);
+  std::vector<double> t, span, normal;
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty()) continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream s(line);
+    double a, b, c;
+    if (!(s >> a >> b >> c)) {
+      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) + ": expected t,a_span,a_normal");
+    }
+    if (!t.empty() && a <= t.back()) {
+      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) + ": times must increase");
+    }
+    t.push_back(a), span.push_back(b), normal.push_back(c);
+  }
+  if (t.empty()) throw ConfigError(json_path, file.string() + " has no rows");
+  double peak = 0.0;
+  for (std::size_t i = 0; i < t.size(); ++i) peak = std::max(peak, std::hypot(span[i], normal[i]));
+  phase.span = std::make_shared<TableSignal>(t, span);
+  phase.normal = std::make_shared<TableSignal>(t, normal);
+  phase.peak_acceleration = peak;
+}
+
+PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
+  PhaseSpec phase;
+  phase.name = node.required_text("name");
+  phase.duration = node.required_number("duration", Range::positive());
+  phase.record = node.boolean("record", phase.name != "settle");
+  phase.damping_time = node.number("damping_time", 0.0, Range::non_negative());
+  ConfigNode motion = node.child("tank_acceleration");
+  if (motion.has("table")) {
+    const std::string table = motion.text("table", "");
+    read_acceleration_table(case_dir / table, motion.path() + "/table", phase);
+  } else {
+    const SignalWithPeak span = parse_signal(motion.child("span"));
+    const SignalWithPeak normal = parse_signal(motion.child("normal"));
+    phase.span = span.signal;
+    phase.normal = normal.signal;
+    phase.peak_acceleration = span.peak + normal.peak;
+  }
+  motion.finish();
+  node.finish();
+  return phase;
+}
+
+TankGeometry parse_geometry(ConfigNode node, std::string& type) {
+  type = node.choice("type", "box", {"box", "wing_tank"});
+  TankGeometry g;
+  if (type == "box") {
+    BoxTankSpec spec;
+    spec.width = node.required_number("width", Range::positive());
+    spec.height = node.required_number("height", Range::positive());
+    g = make_box_tank(spec);
+  } else {
+    WingTankSpec spec;
+    spec.length = node.number("length", spec.length, Range::positive());
+    spec.root_height = node.number("root_height", spec.root_height, Range::positive());
+    spec.tip_height = node.number("tip_height", spec.tip_height, Range::positive());
+    spec.rib_count = static_cast<int>(node.integer("rib_count", spec.rib_count, Range::closed(0, 50)));
+    spec.default_gap = node.number("gap_fraction", spec.default_gap, Range::closed(0.04, 0.08));
+    spec.gap_fractions = node.numbers("rib_gap_fractions", {}, 0, Range::closed(0.04, 0.08));
+    if (!spec.gap_fractions.empty() && static_cast<int>(spec.gap_fractions.size()) != spec.rib_count) {
+      throw ConfigError(node.path() + "/rib_gap_fractions",
+                        "expected one gap fraction per rib (" + std::to_string(spec.rib_count) + ")");
+    }
+    spec.ribs_with_holes = static_cast<int>(
+        node.integer("ribs_with_holes", spec.ribs_with_holes, Range::closed(0, spec.rib_count)));
+    spec.hole_fraction = node.number("hole_fraction", spec.hole_fraction, Range::closed(0.0, 0.5));
+    g = make_wing_tank(spec);
+  }
+  node.finish();
+  return g;
+}
+
+}  // namespace
+
+CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
+                    const OutputSectionHook& output_hook) {
+  CaseSpec spec;
+  Json resolved = Json::object();
+  ConfigNode root(document, resolved, "");
+  spec.name = root.text("name", "case");
+  spec.description = root.text("description", "");
+  root.integer("dimension", 2, Range::closed(2, 2));
+
+  {
+    ConfigNode fluid = root.child("fluid");
+    spec.model.rho0 = fluid.number("density", 817.0, Range::positive());
+    spec.model.mu = fluid.number("viscosity", 2.2e-3, Range::non_negative());
+    fluid.finish();
+  }
+  {
+    ConfigNode gravity = root.child("gravity");
+    spec.gravity = gravity.number("magnitude", kStandardGravity, Range::non_negative());
+    spec.dihedral_deg = gravity.number("dihedral_deg", 0.0, Range::closed(-90.0, 90.0));
+    const double angle = spec.dihedral_deg * std::numbers::pi / 180.0;
+    // Outboard end (+x) raised by the dihedral: gravity gains an inboard (-x) component.
+    spec.gravity_vector = Point2(-std::sin(angle), -std::cos(angle)) * spec.gravity;
+    gravity.derived("vector", {spec.gravity_vector.x(), spec.gravity_vector.y()});
+    gravity.finish();
+  }
+  spec.geometry = parse_geometry(root.child("geometry"), spec.geometry_type);
+
+  ConfigNode resolution = root.child("resolution");
+  spec.model.dx = resolution.required_number("dx", Range::positive());
+  const double h_over_dx = resolution.number("h_over_dx", 1.3, Range::closed(0.5, 3.0));
+  spec.model.h = h_over_dx * spec.model.dx;
+  const std::string kernel = resolution.choice("kernel", "cubic_spline", {"cubic_spline", "wendland_c2"});
+  spec.model.kernel = kernel == "cubic_spline" ? KernelType::cubic_spline : KernelType::wendland_c2;
+  resolution.derived("h", spec.model.h);
+  resolution.finish();
+
+  const Point2 up = spec.gravity > 0.0 ? Point2(-spec.gravity_vector / spec.gravity) : Point2(0.0, 1.0);
+  {
+    ConfigNode fill = root.child("fill");
+    spec.fill.dx = spec.model.dx;
+    spec.fill.clearance = fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
+    const bool has_fraction = fill.has("fraction");
+    const bool has_blocks = fill.has("blocks");
+    if (has_fraction == has_blocks) {
+      throw ConfigError(fill.path(), "expected exactly one of \"fraction\" or \"blocks\"");
+    }
+    double low = std::numeric_limits<double>::infinity();
+    for (const auto& p : spec.geometry.outline) low = std::min(low, up.dot(p));
+    if (has_fraction) {
+      spec.fill.fraction = fill.number("fraction", 0.5, Range{0.0, 1.0, true, false});
+      spec.fluid_height = fill_level(spec.geometry, up, *spec.fill.fraction) - low;
+    } else {
+      double top = -std::numeric_limits<double>::infinity(), bottom = -top;
+      for (ConfigNode block : fill.children("blocks")) {
+        const auto lower = block.required_numbers("lower", 2);
+        const auto upper = block.required_numbers("upper", 2);
+        if (upper[0] <= lower[0] || upper[1] <= lower[1]) {
+          throw ConfigError(block.path() + "/upper", "expected upper > lower in both coordinates");
+        }
+        block.finish();
+        Block b{Point2(lower[0], lower[1]), Point2(upper[0], upper[1])};
+        spec.fill.blocks.push_back(b);
+        for (const Point2& corner : {b.lower, b.upper, Point2(b.lower.x(), b.upper.y()), Point2(b.upper.x(), b.lower.y())}) {
+          top = std::max(top, up.dot(corner));
+          bottom = std::min(bottom, up.dot(corner));
+        }
+      }
+      if (spec.fill.blocks.empty()) throw ConfigError(fill.path() + "/blocks", "expected at least one block");
+      spec.fluid_height = top - std::max(bottom, low);
+    }
+    fill.finish();
+  }
+
+  for (ConfigNode phase : root.children("phases")) spec.phases.push_back(parse_phase(phase, case_dir));
+  if (spec.phases.empty()) throw ConfigError("/phases", "expected at least one phase");
+  double peak_acceleration = 0.0;
+  for (const auto& p : spec.phases) peak_acceleration = std::max(peak_acceleration, p.peak_acceleration);
+  const double peak_body_force = spec.gravity + peak_acceleration;
+
+  {
+    ConfigNode sound = root.child("sound_speed");
+    // Speeds in a slosh scale with the free-fall speed over the fluid depth under the
+    // strongest body force the case applies.
+    const double default_speed = std::sqrt(2.0 * peak_body_force * std::max(spec.fluid_height, spec.model.dx));
+    if (default_speed <= 0.0 && !sound.has("expected_max_speed") && !sound.has("c0")) {
+      throw ConfigError(sound.path(), "no gravity and no tank acceleration: give expected_max_speed or c0");
+    }
+    spec.expected_max_speed = sound.number("expected_max_speed", default_speed, Range::positive());
+    const double factor = sound.number("factor", 10.0, Range::closed(1.0, 1000.0));
+    spec.model.c0 = sound.number("c0", factor * spec.expected_max_speed, Range::positive());
+    sound.derived("resolved_c0", spec.model.c0);
+    sound.derived("p0", spec.model.rho0 * spec.model.c0 * spec.model.c0 / 7.0);
+    sound.derived("expected_compression", std::pow(spec.expected_max_speed / spec.model.c0, 2));
+    sound.finish();
+  }
+  {
+    ConfigNode physics = root.child("physics");
+    spec.model.alpha = physics.number("artificial_viscosity", 0.02, Range::closed(0.0, 2.0));
+    if (!physics.boolean("laminar_viscosity", true)) spec.model.mu = 0.0;
+    ConfigNode diffusion = physics.child("density_diffusion");
+    spec.model.density_diffusion = diffusion.boolean("enabled", false);
+    spec.model.delta = diffusion.number("delta", 0.1, Range::closed(0.0, 1.0));
+    spec.model.hydrostatic_correction = diffusion.boolean("hydrostatic_correction", true);
+    diffusion.finish();
+    physics.finish();
+  }
+  {
+    ConfigNode walls = root.child("walls");
+    walls.choice("model", "lennard_jones", {"lennard_jones"});
+    spec.wall_spacing = walls.number("spacing_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
+    spec.model.wall_r0 = walls.number("r0_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
+    // Monaghan (1994): D of the order of the largest squared speed; 5 g H for a dam break.
+    const double strength_factor = walls.number("strength_factor", 5.0, Range::positive());
+    spec.model.wall_strength = strength_factor * peak_body_force * std::max(spec.fluid_height, spec.model.dx);
+    walls.derived("spacing", spec.wall_spacing);
+    walls.derived("r0", spec.model.wall_r0);
+    walls.derived("strength_D", spec.model.wall_strength);
+    walls.finish();
+  }
+  {
+    ConfigNode time = root.child("time");
+    spec.time.cfl = time.number("cfl", spec.time.cfl, Range{0.0, 1.0, true, false});
+    spec.time.force_factor = time.number("force_factor", spec.time.force_factor, Range{0.0, 1.0, true, false});
+    spec.time.viscous_factor = time.number("viscous_factor", spec.time.viscous_factor, Range{0.0, 1.0, true, false});
+    spec.time.max_dt = time.number("max_dt", 1e-3, Range::positive());
+    spec.time.reorder_every = static_cast<int>(time.integer("reorder_every", spec.time.reorder_every, Range::closed(0, 1e6)));
+    time.derived("cfl_dt_at_rest", spec.time.cfl * spec.model.h / spec.model.c0);
+    time.finish();
+  }
+  {
+    ConfigNode guard = root.child("guard");
+    spec.max_density_deviation = guard.number("max_density_deviation", 0.05, Range::positive());
+    spec.domain_margin = guard.number("domain_margin_over_h", 4.0, Range::non_negative()) * spec.model.h;
+    guard.finish();
+  }
+  {
+    ConfigNode output = root.child("output");
+    spec.output.log_interval = output.number("log_interval", 10.0, Range::positive());
+    auto period = [&](const std::string& key, double fallback) {
+      if (!output.has(key)) {
+        output.raw(key);
+        return 0.0;
+      }
+      ConfigNode node = output.child(key);
+      const double every = node.number("every", fallback, Range::positive());
+      node.finish();
+      return every;
+    };
+    spec.output.pressures_every = period("pressures", 0.025);
+    spec.output.cog_every = period("cog", 0.025);
+    spec.output.front_every = period("front", 0.01);
+    spec.output.energy_every = period("energy", 0.01);
+    if (output.has("profile")) {
+      ConfigNode profile = output.child("profile");
+      spec.output.profile_bins = static_cast<int>(profile.integer("bins", 20, Range::closed(2, 10000)));
+      profile.finish();
+    } else {
+      output.raw("profile");
+    }
+    if (output.has("analytic_check")) {
+      ConfigNode check = output.child("analytic_check");
+      spec.output.analytic_compartment = check.text("compartment", "C01");
+      const auto& names = spec.geometry.compartment_names;
+      if (std::find(names.begin(), names.end(), spec.output.analytic_compartment) == names.end()) {
+        throw ConfigError(check.path() + "/compartment", "no such compartment: " + spec.output.analytic_compartment);
+      }
+      if (spec.output.pressures_every <= 0.0) {
+        throw ConfigError(check.path(), "needs output.pressures (the check compares skin pressures)");
+      }
+      check.finish();
+    } else {
+      output.raw("analytic_check");
+    }
+    if (output_hook) output_hook(output);
+    output.finish();
+  }
+  root.finish();
+
+  Json derived = Json::object();
+  derived["fluid_height"] = spec.fluid_height;
+  derived["peak_body_force"] = peak_body_force;
+  derived["compartments"] = spec.geometry.compartment_count();
+  derived["tank_area"] = spec.geometry.area();
+  resolved["derived"] = derived;
+  spec.resolved = std::move(resolved);
+  return spec;
+}
+
+}  // namespace sloshsph

@@ -1,0 +1,54 @@
+#include "sloshsph/guard.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace sloshsph {
+
+template <int Dim>
+void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
+  const auto& f = state.fluid;
+  const std::size_t n = f.size();
+  double worst = 0.0;
+  bool bad = false;
+#pragma omp parallel for schedule(static) reduction(max : worst) reduction(|| : bad)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double deviation = std::abs(f.density[i] / rho0 - 1.0);
+    worst = std::max(worst, deviation);
+    const bool finite = f.position[i].allFinite() && f.velocity[i].allFinite() &&
+                        std::isfinite(f.density[i]);
+    const bool inside = (f.position[i].array() >= domain_lower.array()).all() &&
+                        (f.position[i].array() <= domain_upper.array()).all();
+    bad = bad || !finite || !inside || !(deviation <= max_density_deviation);
+  }
+  state.max_compression = std::max(state.max_compression, worst);
+  if (!bad) return;
+  // Find the first offender in a fixed order so that the message is reproducible.
+  for (std::size_t i = 0; i < n; ++i) {
+    std::ostringstream s;
+    s << "blow-up at step " << state.step << ", t = " << state.time << " s: fluid particle id "
+      << f.id[i] << " ";
+    if (!f.position[i].allFinite()) {
+      s << "has a non-finite position";
+    } else if (!f.velocity[i].allFinite()) {
+      s << "has a non-finite velocity";
+    } else if (!std::isfinite(f.density[i])) {
+      s << "has a non-finite density";
+    } else if (!((f.position[i].array() >= domain_lower.array()).all() &&
+                 (f.position[i].array() <= domain_upper.array()).all())) {
+      s << "left the domain at position (" << f.position[i].transpose() << ")";
+    } else if (!(std::abs(f.density[i] / rho0 - 1.0) <= max_density_deviation)) {
+      s << "has density " << f.density[i] << " kg/m^3, |rho/rho0 - 1| = "
+        << std::abs(f.density[i] / rho0 - 1.0) << " over the bound " << max_density_deviation;
+    } else {
+      continue;
+    }
+    throw BlowUp(s.str());
+  }
+}
+
+template struct BlowUpGuard<2>;
+template struct BlowUpGuard<3>;
+
+}  // namespace sloshsph

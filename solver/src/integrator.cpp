@@ -1,0 +1,109 @@
+#include "sloshsph/integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sloshsph {
+
+template <int Dim>
+Integrator<Dim>::Integrator(const ModelParameters& model, const TimeStepControl& control,
+                            const BlowUpGuard<Dim>& guard)
+    : model_(model), control_(control), guard_(guard), eos_{model.rho0, model.c0}, rates_(model) {}
+
+template <int Dim>
+void Integrator<Dim>::update_pressure(ParticleSet<Dim>& fluid) const {
+  const std::size_t n = fluid.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) fluid.pressure[i] = eos_.pressure(fluid.density[i]);
+}
+
+template <int Dim>
+void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
+  if (!walls_indexed_) {
+    wall_cells_.build(state.walls.position, model_.support());  // walls never move
+    walls_indexed_ = true;
+  }
+  fluid_cells_.build(state.fluid.position, model_.support());
+  const bool reorder = control_.reorder_every > 0 &&
+                       state.step % static_cast<std::uint64_t>(control_.reorder_every) == 0;
+  if (reorder) {
+    // Particles that are close in space become close in memory: the pair loop then streams.
+    state.fluid.permute(fluid_cells_.sorted(), scratch_);
+    std::swap(state.fluid, scratch_);
+    fluid_cells_.build(state.fluid.position, model_.support());
+  }
+}
+
+template <int Dim>
+void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force) {
+  update_pressure(state.fluid);
+  rebuild_neighbours(state);
+  const Vec<Dim> b = body_force.at(state.time);
+  rates_.evaluate_acceleration(state.fluid, state.walls, fluid_cells_, wall_cells_, b);
+  rates_.evaluate_density_rate(state.fluid, fluid_cells_, b);
+  guard_.check(state);
+}
+
+template <int Dim>
+double Integrator<Dim>::stable_dt(const SimulationState<Dim>& state) const {
+  const auto& f = state.fluid;
+  double max_speed2 = 0.0, max_acceleration2 = 0.0;
+  const std::size_t n = f.size();
+#pragma omp parallel for schedule(static) reduction(max : max_speed2, max_acceleration2)
+  for (std::size_t i = 0; i < n; ++i) {
+    max_speed2 = std::max(max_speed2, f.velocity[i].squaredNorm());
+    max_acceleration2 = std::max(max_acceleration2, f.acceleration[i].squaredNorm());
+  }
+  const double h = model_.h;
+  double dt = control_.cfl * h / (model_.c0 + std::sqrt(max_speed2));
+  if (max_acceleration2 > 0.0) {
+    dt = std::min(dt, control_.force_factor * std::sqrt(h / std::sqrt(max_acceleration2)));
+  }
+  if (model_.mu > 0.0) {
+    dt = std::min(dt, control_.viscous_factor * h * h * model_.rho0 / model_.mu);
+  }
+  return std::min(dt, control_.max_dt);
+}
+
+template <int Dim>
+void Integrator<Dim>::half_kick(ParticleSet<Dim>& fluid, double half_dt) const {
+  const std::size_t n = fluid.size();
+  // Exponential decay is stable for any dt/tau.
+  const double decay = damping_time_ > 0.0 ? std::exp(-half_dt / damping_time_) : 1.0;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    fluid.velocity[i] = decay * (fluid.velocity[i] + half_dt * fluid.acceleration[i]);
+  }
+}
+
+// Kick-drift-kick in which density drifts like position, with the mid-step velocity:
+//   v+ = v + dt/2 a(x, rho);  drho = D(x, v+);  x' = x + dt v+;  rho' = rho + dt drho;
+//   v' = v+ + dt/2 a(x', rho').
+// Updating density and velocity from each other's newest values keeps the acoustic modes
+// stable; taking both from the same half step instead amplifies them every step.
+template <int Dim>
+void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& body_force, double dt) {
+  half_kick(state.fluid, 0.5 * dt);
+  rates_.evaluate_density_rate(state.fluid, fluid_cells_, body_force.at(state.time + 0.5 * dt));
+  auto& fluid = state.fluid;
+  const std::size_t n = fluid.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    fluid.position[i] += dt * fluid.velocity[i];
+    fluid.density[i] += dt * fluid.density_rate[i];
+  }
+  update_pressure(fluid);
+  state.time += dt;
+  state.step += 1;
+  rebuild_neighbours(state);
+  rates_.evaluate_acceleration(state.fluid, state.walls, fluid_cells_, wall_cells_, body_force.at(state.time));
+  half_kick(state.fluid, 0.5 * dt);
+  state.dt = dt;
+  state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;
+  guard_.check(state);
+}
+
+template class Integrator<2>;
+template class Integrator<3>;
+
+}  // namespace sloshsph

@@ -1,0 +1,242 @@
+#include "sloshsph/run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace sloshsph {
+namespace {
+
+Eigen::Vector3d lift(const Point2& p) { return Eigen::Vector3d(p.x(), p.y(), 0.0); }
+
+SceneInfo describe_scene(const CaseSpec& spec) {
+  SceneInfo s;
+  s.dim = 2;
+  s.case_name = spec.name;
+  const auto& g = spec.geometry;
+  std::vector<Eigen::Vector3d> outline;
+  for (const auto& p : g.outline) outline.push_back(lift(p));
+  outline.push_back(lift(g.outline.front()));
+  s.wall_polylines.push_back(outline);
+  for (const auto& rib : g.ribs) {
+    std::vector<Eigen::Vector3d> line;
+    for (const auto& p : rib) line.push_back(lift(p));
+    s.wall_polylines.push_back(line);
+  }
+  for (std::size_t c = 0; c < g.compartment_count(); ++c) {
+    CompartmentInfo info;
+    info.name = g.compartment_names[c];
+    Point2 lower = Point2::Constant(1e300), upper = Point2::Constant(-1e300);
+    for (const auto& p : g.compartment_outline(c)) {
+      info.outline.push_back(lift(p));
+      lower = lower.cwiseMin(p);
+      upper = upper.cwiseMax(p);
+    }
+    info.lower = lift(lower);
+    info.upper = lift(upper);
+    s.compartments.push_back(info);
+  }
+  Point2 lower, upper;
+  g.bounds(lower, upper);
+  s.domain_lower = lift(lower);
+  s.domain_upper = lift(upper);
+  return s;
+}
+
+BlowUpGuard<2> make_guard(const CaseSpec& spec) {
+  BlowUpGuard<2> guard;
+  guard.rho0 = spec.model.rho0;
+  guard.max_density_deviation = spec.max_density_deviation;
+  Point2 lower, upper;
+  spec.geometry.bounds(lower, upper);
+  guard.domain_lower = lower - Point2::Constant(spec.domain_margin);
+  guard.domain_upper = upper + Point2::Constant(spec.domain_margin);
+  return guard;
+}
+
+}  // namespace
+
+BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase) {
+  return BodyForce<2>(spec.gravity_vector, {phase.span, phase.normal});
+}
+
+TankRun::TankRun(const CaseSpec& spec)
+    : spec_(spec),
+      segments_(skin_segments(spec.geometry)),
+      scene_(describe_scene(spec)),
+      integrator_(spec.model, spec.time, make_guard(spec)) {
+  place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
+  const Point2 up = spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
+  place_fluid(spec_.geometry, spec_.fill, up, spec_.gravity, integrator_.eos(), state_.fluid);
+}
+
+FrameState TankRun::frame_state() const {
+  FrameState f;
+  f.time = state_.time;
+  f.phase = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
+  f.step = state_.step;
+  f.fluid = state_.fluid.view();
+  const CompartmentTally t = tally_compartments(spec_.geometry, state_.fluid);
+  const Point2 cog = t.total_mass > 0.0 ? Point2(t.total_moment / t.total_mass) : Point2::Zero();
+  f.centre_of_gravity = lift(cog);
+  f.compartment_mass = t.mass;
+  return f;
+}
+
+void TankRun::notify_observers(bool force) {
+  if (observers_.empty()) return;
+  if (phase_index_ < spec_.phases.size() && !spec_.phases[phase_index_].record) return;
+  bool any = force;
+  for (const auto& o : observers_) any = any || o.trigger.due(state_.time);
+  if (!any) return;
+  const FrameState frame = frame_state();
+  for (auto& o : observers_) {
+    if (force || o.trigger.due(state_.time)) {
+      o.observer->observe(frame);
+      o.trigger.advance(state_.time);
+    }
+  }
+}
+
+void TankRun::begin_phase() {
+  const PhaseSpec& phase = spec_.phases[phase_index_];
+  body_force_ = phase_body_force(spec_, phase);
+  integrator_.set_damping_time(phase.damping_time);
+  integrator_.initialise(state_, body_force_);
+  for (auto& a : analyzers_) a->begin_phase(phase, state_);
+  for (auto& o : observers_) o.trigger.restore(state_.time, 0);
+  if (!observers_begun_) {
+    for (auto& o : observers_) o.observer->begin(scene_);
+    observers_begun_ = true;
+  }
+  notify_observers(false);
+  phase_started_ = true;
+}
+
+void TankRun::end_phase() {
+  for (auto& a : analyzers_) a->end_phase(state_);
+  PhaseReport report;
+  report.name = spec_.phases[phase_index_].name;
+  const CompartmentTally t = tally_compartments(spec_.geometry, state_.fluid);
+  for (std::size_t c = 0; c < t.mass.size(); ++c) {
+    const double area = std::abs(polygon_area(spec_.geometry.compartment_outline(c)));
+    report.fill_fractions.push_back(t.mass[c] / spec_.model.rho0 / area);
+  }
+  reports_.push_back(report);
+  ++phase_index_;
+  phase_started_ = false;
+  state_.time = 0.0;
+}
+
+bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const std::uint64_t first_step = steps_run_;
+  double total_remaining = 0.0;
+  auto remaining_time = [&]() {
+    double r = 0.0;
+    for (std::size_t p = phase_index_; p < spec_.phases.size(); ++p) {
+      r += spec_.phases[p].duration - (p == phase_index_ ? state_.time : 0.0);
+    }
+    return r;
+  };
+  total_remaining = remaining_time();
+  auto report = [&]() {
+    if (!progress) return;
+    ProgressInfo info;
+    const PhaseSpec& phase = spec_.phases[std::min(phase_index_, spec_.phases.size() - 1)];
+    info.phase = phase.name;
+    info.phase_index = std::min(phase_index_, spec_.phases.size() - 1);
+    info.phase_count = spec_.phases.size();
+    info.time = phase_index_ < spec_.phases.size() ? state_.time : phase.duration;
+    info.duration = phase.duration;
+    info.step = state_.step;
+    info.wall_seconds = wall_seconds_ + std::chrono::duration<double>(Clock::now() - start).count();
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    info.steps_per_second = elapsed > 0.0 ? static_cast<double>(steps_run_ - first_step) / elapsed : 0.0;
+    const double left = remaining_time();
+    const double done = total_remaining - left;
+    info.eta_seconds = done > 0.0 ? elapsed * left / done : 0.0;
+    info.particles = state_.fluid.size();
+    progress(info);
+  };
+
+  bool finished = true;
+  while (phase_index_ < spec_.phases.size()) {
+    if (!phase_started_) begin_phase();
+    const PhaseSpec& phase = spec_.phases[phase_index_];
+    while (state_.time < phase.duration * (1.0 - 1e-12)) {
+      if ((stop_flag_ && stop_flag_->load()) || (max_steps && steps_run_ - first_step >= max_steps)) {
+        finished = false;
+        break;
+      }
+      double dt = integrator_.stable_dt(state_);
+      const double left = phase.duration - state_.time;
+      // Take the last step of a phase exactly to its end; avoid a sliver of a step before it.
+      if (dt >= left || left < 1.5 * dt) dt = dt >= left ? left : 0.5 * left;
+      integrator_.step(state_, body_force_, dt);
+      ++steps_run_;
+      const Point2 b = body_force_.at(state_.time);
+      for (auto& a : analyzers_) a->after_step(state_, b);
+      notify_observers(false);
+      report();
+    }
+    if (!finished) break;
+    end_phase();
+  }
+  report();
+  wall_seconds_ += std::chrono::duration<double>(Clock::now() - start).count();
+  if (finished) {
+    const FrameState last = frame_state();
+    for (auto& o : observers_) o.observer->end(last);
+  }
+  return finished;
+}
+
+Json TankRun::summary() const {
+  Json s = Json::object();
+  s["case"] = spec_.name;
+  s["fluid_particles"] = state_.fluid.size();
+  s["wall_particles"] = state_.walls.size();
+  s["steps"] = state_.step;
+  s["wall_seconds"] = wall_seconds_;
+  s["particle_steps_per_second"] =
+      wall_seconds_ > 0.0 ? static_cast<double>(steps_run_) * static_cast<double>(state_.fluid.size()) / wall_seconds_ : 0.0;
+  s["max_compression"] = state_.max_compression;
+  s["min_dt"] = state_.min_dt;
+  s["neighbour_pairs_per_particle"] =
+      state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) / static_cast<double>(state_.fluid.size()) : 0.0;
+  Json phases = Json::array();
+  for (const auto& r : reports_) {
+    Json fill = Json::object();
+    for (std::size_t c = 0; c < r.fill_fractions.size(); ++c) fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
+    phases.push_back({{"name", r.name}, {"fill_fraction_at_end", fill}});
+  }
+  s["phases"] = phases;
+  for (const auto& a : analyzers_) a->summarise(s);
+  return s;
+}
+
+void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory) {
+  const CaseSpec& spec = run.spec();
+  const auto& out = spec.output;
+  if (out.pressures_every > 0.0) {
+    run.add_analyzer(std::make_unique<SkinPressureSampler>(spec.geometry, run.segments(), out.pressures_every,
+                                                           directory, out.analytic_compartment));
+  }
+  if (out.cog_every > 0.0) {
+    run.add_analyzer(std::make_unique<CentreOfGravitySampler>(spec.geometry, spec.model.rho0, out.cog_every, directory));
+  }
+  if (out.front_every > 0.0) {
+    run.add_analyzer(std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
+  }
+  if (out.energy_every > 0.0) {
+    run.add_analyzer(std::make_unique<EnergyTracker>(spec.gravity_vector, out.energy_every, directory));
+  }
+  if (out.profile_bins > 0) {
+    run.add_analyzer(std::make_unique<PressureProfile>(spec.geometry, spec.model.rho0, spec.gravity, spec.model.h,
+                                                       out.profile_bins, directory));
+  }
+}
+
+}  // namespace sloshsph

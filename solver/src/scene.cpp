@@ -1,0 +1,149 @@
+#include "sloshsph/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace sloshsph {
+
+std::vector<SkinSegment> skin_segments(const TankGeometry& geometry) {
+  std::vector<SkinSegment> segments;
+  for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
+    for (const bool upper : {true, false}) {
+      SkinSegment s;
+      s.name = geometry.compartment_names[c] + (upper ? "_U" : "_L");
+      s.compartment = static_cast<int>(c);
+      s.upper = upper;
+      segments.push_back(s);
+    }
+  }
+  return segments;
+}
+
+namespace {
+
+void add_wall_particle(ParticleSet<2>& walls, const Point2& x, const Point2& normal, int segment) {
+  const std::size_t i = walls.size();
+  walls.resize(i + 1);
+  walls.position[i] = x;
+  walls.normal[i] = normal;
+  walls.kind[i] = ParticleKind::wall;
+  walls.segment[i] = segment;
+  walls.id[i] = static_cast<std::int64_t>(i);
+}
+
+}  // namespace
+
+void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,
+                 std::vector<SkinSegment>& segments) {
+  const Polyline2& outline = geometry.outline;
+  const double orientation = polygon_area(outline) >= 0.0 ? 1.0 : -1.0;
+  for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
+    const Point2 a = outline[e];
+    const Point2 b = outline[(e + 1) % n];
+    const Point2 along = b - a;
+    const double length = along.norm();
+    // Inward normal of a counter-clockwise polygon: the edge direction turned left.
+    const Point2 normal = orientation * Point2(-along.y(), along.x()) / length;
+    const bool is_skin = std::abs(normal.y()) > std::abs(normal.x());
+    const bool upper = normal.y() < 0.0;
+    const int pieces = std::max(1, static_cast<int>(std::ceil(length / spacing - 1e-9)));
+    const double share = length / pieces;
+    for (int j = 0; j < pieces; ++j) {
+      const Point2 x = a + (static_cast<double>(j) / pieces) * along;
+      int segment = -1;
+      if (is_skin) {
+        const int c = geometry.compartment_of(x);
+        if (c >= 0) {
+          segment = 2 * c + (upper ? 0 : 1);
+          segments[static_cast<std::size_t>(segment)].length += share;
+        }
+      }
+      add_wall_particle(walls, x, normal, segment);
+    }
+  }
+  for (const auto& rib : geometry.ribs) {
+    for (std::size_t e = 0; e + 1 < rib.size(); ++e) {
+      const Point2 a = rib[e], b = rib[e + 1];
+      const double length = (b - a).norm();
+      const int pieces = std::max(1, static_cast<int>(std::ceil(length / spacing - 1e-9)));
+      const bool last = e + 2 == rib.size();
+      for (int j = 0; j <= pieces - (last ? 0 : 1); ++j) {
+        add_wall_particle(walls, a + (static_cast<double>(j) / pieces) * (b - a), Point2::Zero(), -1);
+      }
+    }
+  }
+}
+
+double fill_level(const TankGeometry& geometry, const Point2& up, double fraction) {
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (const auto& p : geometry.outline) {
+    low = std::min(low, up.dot(p));
+    high = std::max(high, up.dot(p));
+  }
+  if (fraction >= 1.0) return high;
+  const double target = fraction * geometry.area();
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const double middle = 0.5 * (low + high);
+    const double area = std::abs(polygon_area(clip_below(geometry.outline, up, middle)));
+    (area < target ? low : high) = middle;
+  }
+  return 0.5 * (low + high);
+}
+
+FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
+                       double gravity, const TaitEos& eos, ParticleSet<2>& fluid) {
+  Point2 lower, upper;
+  geometry.bounds(lower, upper);
+  const double dx = spec.dx;
+  const double level = spec.fraction ? fill_level(geometry, up, *spec.fraction)
+                                     : std::numeric_limits<double>::infinity();
+  auto in_blocks = [&](const Point2& p) {
+    if (spec.fraction) return true;
+    for (const auto& b : spec.blocks) {
+      if ((p.array() >= b.lower.array()).all() && (p.array() <= b.upper.array()).all()) return true;
+    }
+    return false;
+  };
+  std::vector<Point2> points;
+  const long nx = static_cast<long>(std::ceil((upper.x() - lower.x()) / dx));
+  const long ny = static_cast<long>(std::ceil((upper.y() - lower.y()) / dx));
+  for (long j = 0; j < ny; ++j) {
+    for (long i = 0; i < nx; ++i) {
+      const Point2 p(lower.x() + (i + 0.5) * dx, lower.y() + (j + 0.5) * dx);
+      if (up.dot(p) > level || !in_blocks(p) || !geometry.inside(p)) continue;
+      if (geometry.distance_to_walls(p) < spec.clearance * (1.0 - 1e-9)) continue;
+      points.push_back(p);
+    }
+  }
+  FillResult result;
+  result.particles = points.size();
+  if (points.empty()) return result;
+  double top = -std::numeric_limits<double>::infinity(), bottom = -top;
+  for (const auto& p : points) {
+    top = std::max(top, up.dot(p));
+    bottom = std::min(bottom, up.dot(p));
+  }
+  // The free surface sits half a spacing above the top row (the top particles' volumes).
+  const double surface = spec.fraction ? std::min(level, top + 0.5 * dx) : top + 0.5 * dx;
+  result.level = surface;
+  result.fluid_height = surface - (bottom - 0.5 * dx);
+  const std::size_t first = fluid.size();
+  fluid.resize(first + points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const std::size_t i = first + k;
+    const double depth = std::max(0.0, surface - up.dot(points[k]));
+    const double rho = eos.density(eos.rho0 * gravity * depth);
+    fluid.position[i] = points[k];
+    fluid.density[i] = rho;
+    fluid.pressure[i] = eos.pressure(rho);
+    fluid.mass[i] = rho * dx * dx;
+    fluid.kind[i] = ParticleKind::fluid;
+    fluid.origin[i] = geometry.compartment_of(points[k]);
+    fluid.id[i] = static_cast<std::int64_t>(i);
+  }
+  return result;
+}
+
+}  // namespace sloshsph

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(solver_tests
+  test_config.cpp
+  test_kernels.cpp
+  test_cell_list.cpp
+  test_forces.cpp
+  test_geometry.cpp
+  test_cases.cpp
+)
+target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
+target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+
+if(TARGET sloshsph_viz AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viz/CMakeLists.txt)
+  add_subdirectory(viz)
+endif()
