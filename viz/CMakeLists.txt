@@ -17,6 +17,11 @@ add_library(sloshsph_viz
   src/offscreen_context.cpp
   src/image.cpp
   src/frame_renderer.cpp
+  src/vtu_export.cpp
+  src/observers.cpp
+  src/plots.cpp
+  src/output_plan.cpp
+  src/movie.cpp
 )
 target_include_directories(sloshsph_viz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
@@ -45,3 +50,7 @@ target_link_options(sloshsph_viz INTERFACE
 
 vtk_module_autoinit(TARGETS sloshsph_viz MODULES
   VTK::RenderingOpenGL2 VTK::RenderingFreeType VTK::RenderingContextOpenGL2)
+
+# Timing of the in-situ output at production size (not part of the default build).
+add_executable(sloshsph_viz_benchmark EXCLUDE_FROM_ALL tools/viz_benchmark.cpp)
+target_link_libraries(sloshsph_viz_benchmark PRIVATE sloshsph_viz sloshsph_warnings)

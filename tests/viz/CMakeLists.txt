@@ -7,6 +7,9 @@ add_executable(sloshsph_viz_tests
   test_support.cpp
   test_offscreen_context.cpp
   test_frame_renderer.cpp
+  test_vtu_export.cpp
+  test_plots.cpp
+  test_output_plan.cpp
 )
 target_link_libraries(sloshsph_viz_tests PRIVATE sloshsph_viz sloshsph_warnings GTest::gtest_main
   VTK::CommonCore VTK::CommonDataModel VTK::FiltersSources VTK::IOXML VTK::RenderingCore

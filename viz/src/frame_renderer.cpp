@@ -249,8 +249,12 @@ void FrameRenderer::Impl::build_pipeline() {
     labels->ItalicOff();
     labels->BoldOff();
     scalar_bar->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
-    scalar_bar->SetPosition(0.08, 0.03);
-    scalar_bar->SetPosition2(0.9, 0.97 - 1.6 * font_pixels() / style.height);
+    // Leave half a label height free at both ends of the bar, and the title above it.
+    const double label = 0.75 * font_pixels() / style.height;
+    const double bottom = 0.02 + label;
+    const double top = 0.97 - 1.4 * font_pixels() / style.height - label;
+    scalar_bar->SetPosition(0.08, bottom);
+    scalar_bar->SetPosition2(0.9, top - bottom);
     scalar_bar->SetBarRatio(0.25);
     side_renderer->AddActor2D(scalar_bar);
   }

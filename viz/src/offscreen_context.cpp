@@ -97,6 +97,7 @@ OffscreenContext::OffscreenContext(int width, int height) : impl_(std::make_uniq
   impl->grabber->SetInputBufferTypeToRGB();
   impl->grabber->ReadFrontBufferOff();
   impl->grabber->ShouldRerenderOff();
+  impl->png_writer->SetCompressionLevel(1);  // frames are mostly flat colour: fast and still small
   impl->png_writer->SetInputConnection(impl->grabber->GetOutputPort());
 }
 
@@ -136,7 +137,8 @@ void OffscreenContext::show(std::initializer_list<vtkRenderer*> renderers) {
 void OffscreenContext::render() {
   impl_->make_current();
   impl_->window->Render();
-  impl_->grabber->Modified();  // the window changed; the grabber cannot tell by itself
+  impl_->window->WaitForCompletion();  // so that render timings include the GPU (llvmpipe) work
+  impl_->grabber->Modified();          // the window changed; the grabber cannot tell by itself
 }
 
 Image OffscreenContext::capture() {

@@ -1,0 +1,71 @@
+#pragma once
+// The observers the viz library attaches to a run.
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "sloshsph/observer.hpp"
+#include "sloshsph/viz/frame_renderer.hpp"
+#include "sloshsph/viz/vtu_export.hpp"
+
+namespace sloshsph::viz {
+
+// Wall-clock cost of the in-situ output, summed over the run (milliseconds).
+struct OutputTimings {
+  long long frames = 0;
+  double render_ms = 0.0;
+  double png_ms = 0.0;
+  long long vtu_files = 0;
+  double vtu_ms = 0.0;
+};
+
+// Maps each phase's own clock onto one run-long clock, so that the .pvd time steps increase
+// even though every phase restarts its time at zero.
+class RunClock {
+ public:
+  explicit RunClock(double step_hint) : step_hint_(step_hint > 0.0 ? step_hint : 1e-6) {}
+  double run_time(const FrameState& state);
+
+ private:
+  double step_hint_;
+  double offset_ = 0.0;
+  double last_ = 0.0;
+  bool started_ = false;
+  std::string phase_;
+};
+
+// particles_NNNNN.vtu on its trigger, walls.vtu at begin(), particles.pvd rewritten each time.
+class VtuObserver : public Observer {
+ public:
+  VtuObserver(std::filesystem::path out_dir, Compressor compressor, double period,
+              std::shared_ptr<OutputTimings> timings);
+  void begin(const SceneInfo& scene) override;
+  void observe(const FrameState& state) override;
+
+ private:
+  std::filesystem::path out_dir_;
+  ParticleVtuWriter writer_;
+  PvdIndex index_;
+  RunClock clock_;
+  std::shared_ptr<OutputTimings> timings_;
+};
+
+// frame_NNNNN.png on its trigger.
+class FrameObserver : public Observer {
+ public:
+  FrameObserver(std::shared_ptr<OffscreenContext> context, FrameStyle style,
+                std::filesystem::path out_dir, std::shared_ptr<OutputTimings> timings);
+  void begin(const SceneInfo& scene) override;
+  void observe(const FrameState& state) override;
+
+ private:
+  std::shared_ptr<OffscreenContext> context_;
+  FrameRenderer renderer_;
+  std::filesystem::path out_dir_;
+  std::shared_ptr<OutputTimings> timings_;
+  long long frames_written_ = 0;
+};
+
+std::string numbered_file(const std::string& stem, long long number, const std::string& extension);
+
+}  // namespace sloshsph::viz

@@ -1,0 +1,36 @@
+#pragma once
+// Post-run plots (PNG) from the CSV files the solver writes, drawn with VTK's chart classes on
+// the run's off-screen context.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sloshsph/viz/offscreen_context.hpp"
+
+namespace sloshsph::viz {
+
+struct CsvTable {
+  std::vector<std::string> names;            // header
+  std::vector<std::vector<double>> columns;  // one vector per header name
+  const std::vector<double>* column(const std::string& name) const;
+};
+
+// Comma-separated, one header line; throws naming the file and line on malformed input.
+CsvTable read_csv(const std::filesystem::path& file);
+
+struct PlotSize {
+  int width = 1600;
+  int height = 900;
+};
+
+// pressures.csv (t, C01_U, C01_L, ...): one panel per compartment with upper- and lower-skin
+// pressure against time, all panels on the same axes.
+void plot_pressure_histories(OffscreenContext& context, const CsvTable& table,
+                             const std::filesystem::path& png, PlotSize size = {});
+
+// analytic_check.csv (t, computed, analytic): C01's lower-minus-upper skin pressure against
+// m_c a_n / w.
+void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
+                         const std::filesystem::path& png, PlotSize size = {1200, 600});
+
+}  // namespace sloshsph::viz

@@ -1,0 +1,77 @@
+#include "sloshsph/viz/observers.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+namespace sloshsph::viz {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double milliseconds_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+}  // namespace
+
+std::string numbered_file(const std::string& stem, long long number, const std::string& extension) {
+  char digits[24];
+  std::snprintf(digits, sizeof digits, "%05lld", number);
+  return stem + "_" + digits + extension;
+}
+
+double RunClock::run_time(const FrameState& state) {
+  if (started_ && state.phase != phase_ && state.time + offset_ <= last_) {
+    offset_ = last_ + step_hint_ - state.time;  // the new phase continues where the last stopped
+  }
+  started_ = true;
+  phase_ = state.phase;
+  last_ = state.time + offset_;
+  return last_;
+}
+
+VtuObserver::VtuObserver(std::filesystem::path out_dir, Compressor compressor, double period,
+                         std::shared_ptr<OutputTimings> timings)
+    : out_dir_(std::move(out_dir)),
+      writer_(compressor),
+      clock_(period),
+      timings_(std::move(timings)) {}
+
+void VtuObserver::begin(const SceneInfo& scene) {
+  write_walls_vtu(scene, out_dir_ / "walls.vtu");
+}
+
+void VtuObserver::observe(const FrameState& state) {
+  const auto start = Clock::now();
+  const std::string file =
+      numbered_file("particles", static_cast<long long>(index_.entries().size()), ".vtu");
+  writer_.write(state, out_dir_ / file);
+  index_.add({clock_.run_time(state), state.phase, state.time, file});
+  index_.write(out_dir_ / "particles.pvd");
+  if (timings_) ++timings_->vtu_files, timings_->vtu_ms += milliseconds_since(start);
+}
+
+FrameObserver::FrameObserver(std::shared_ptr<OffscreenContext> context, FrameStyle style,
+                             std::filesystem::path out_dir, std::shared_ptr<OutputTimings> timings)
+    : context_(std::move(context)),
+      renderer_(*context_, std::move(style)),
+      out_dir_(std::move(out_dir)),
+      timings_(std::move(timings)) {}
+
+void FrameObserver::begin(const SceneInfo& scene) {
+  renderer_.set_scene(scene);
+}
+
+void FrameObserver::observe(const FrameState& state) {
+  const long long number = frames_written_++;
+  auto start = Clock::now();
+  renderer_.render(state);
+  const double render_ms = milliseconds_since(start);
+  start = Clock::now();
+  context_->write_png(out_dir_ / numbered_file("frame", number, ".png"));
+  if (timings_) {
+    ++timings_->frames;
+    timings_->render_ms += render_ms;
+    timings_->png_ms += milliseconds_since(start);
+  }
+}
+
+}  // namespace sloshsph::viz
