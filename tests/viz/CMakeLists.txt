@@ -20,5 +20,5 @@ target_compile_definitions(sloshsph_viz_tests PRIVATE
   SLOSHSPH_VIZ_BASELINES="${CMAKE_CURRENT_SOURCE_DIR}/baseline"
   SLOSHSPH_VIZ_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
 gtest_discover_tests(sloshsph_viz_tests
-  PROPERTIES ENVIRONMENT "DISPLAY="
+  PROPERTIES ENVIRONMENT_MODIFICATION "DISPLAY=unset:"
   DISCOVERY_TIMEOUT 60)

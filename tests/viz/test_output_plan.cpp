@@ -1,6 +1,9 @@
 // Case keys, and a whole (tiny) run through the observers OutputPlan builds.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
+#include "sloshsph/viz/observers.hpp"
 #include "sloshsph/viz/output_plan.hpp"
 #include "test_support.hpp"
 
@@ -100,6 +103,34 @@ TEST(OutputPlan, SmallRunWritesFramesVtuMovieAndPlots) {
               std::filesystem::exists(dir / "movie.ogv"))
       << all;
   EXPECT_NE(all.find("frames: 6 frame_NNNNN.png"), std::string::npos) << all;
+}
+
+}  // namespace
+}  // namespace sloshsph::viz
+
+namespace sloshsph::viz {
+namespace {
+
+TEST(Movie, FallsBackToOggTheoraWithoutFfmpeg) {
+  const auto dir = testing::scratch_dir("movie_ogg");
+  const SceneInfo scene = testing::make_test_scene();
+  const auto particles = testing::load_stored_particles();
+  FrameStyle style;
+  style.width = 320, style.height = 80;
+  OffscreenContext context(style.width, style.height);
+  FrameRenderer renderer(context, style);
+  renderer.set_scene(scene);
+  for (int f = 0; f < 3; ++f) {
+    renderer.render(testing::make_frame(particles, scene, 0.1 * f, "run"));
+    context.write_png(dir / numbered_file("frame", f, ".png"));
+  }
+  const std::string path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  setenv("PATH", "", 1);  // hide ffmpeg
+  const std::string message = assemble_movie(dir, 5);
+  setenv("PATH", path.c_str(), 1);
+  EXPECT_NE(message.find("movie.ogv"), std::string::npos) << message;
+  EXPECT_TRUE(std::filesystem::exists(dir / "movie.ogv"));
+  EXPECT_GT(std::filesystem::file_size(dir / "movie.ogv"), 1000u);
 }
 
 }  // namespace
