@@ -91,5 +91,17 @@ TEST(FrameRenderer, TankRegionFramesAllWalls) {
   EXPECT_EQ(renderer.framed_region(), (std::array<double, 4>{0.0, 0.0, 5.0, 0.5}));
 }
 
+TEST(FrameRenderer, SceneWithoutCompartmentsFramesTheDomain) {
+  const FrameStyle style = small_style();
+  OffscreenContext context(style.width, style.height);
+  FrameRenderer renderer(context, style);
+  SceneInfo scene = testing::make_test_scene();
+  scene.compartments.clear();
+  renderer.set_scene(scene);
+  FrameState state = testing::make_frame(testing::load_stored_particles(), scene, 0.0, "run");
+  renderer.render(state);
+  EXPECT_EQ(renderer.framed_region(), (std::array<double, 4>{-0.1, -0.1, 5.1, 0.6}));
+}
+
 }  // namespace
 }  // namespace sloshsph::viz

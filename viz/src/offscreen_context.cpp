@@ -17,10 +17,6 @@
 
 namespace sloshsph::viz {
 
-namespace detail {
-bool glx_shim_linked();  // osmesa_shim.cpp
-}
-
 struct OffscreenContext::Impl {
   OSMesaContext context = nullptr;
   std::vector<unsigned char> pixels;  // OSMesa's default framebuffer, RGBA
@@ -47,7 +43,6 @@ struct OffscreenContext::Impl {
 };
 
 OffscreenContext::OffscreenContext(int width, int height) : impl_(std::make_unique<Impl>()) {
-  if (!detail::glx_shim_linked()) throw std::logic_error("GLX shim missing");
   const int attributes[] = {OSMESA_FORMAT,
                             OSMESA_RGBA,
                             OSMESA_DEPTH_BITS,

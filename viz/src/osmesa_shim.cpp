@@ -65,10 +65,3 @@ ProcAddress glXGetProcAddress(const unsigned char* name) {
 }
 
 }  // extern "C"
-
-namespace sloshsph::viz::detail {
-// Referenced by the context so the linker always keeps this object file from the archive.
-bool glx_shim_linked() {
-  return true;
-}
-}  // namespace sloshsph::viz::detail

@@ -120,11 +120,13 @@ std::vector<std::string> OutputPlan::finish_run(const std::filesystem::path& out
       const char* csv;
       const char* png;
       void (*draw)(OffscreenContext&, const CsvTable&, const std::filesystem::path&, PlotSize);
+      PlotSize size;
     };
+    const PlotSize wide{plots->size.width, plots->size.height * 2 / 3};  // one panel only
     for (const Job& job : {Job{plots->pressures, "pressures.csv", "pressure_histories.png",
-                               &plot_pressure_histories},
+                               &plot_pressure_histories, plots->size},
                            Job{plots->analytic_check, "analytic_check.csv", "analytic_check.png",
-                               &plot_analytic_check}}) {
+                               &plot_analytic_check, wide}}) {
       if (!job.wanted) continue;
       const auto csv = out_dir / job.csv;
       if (!std::filesystem::exists(csv)) {
@@ -134,9 +136,7 @@ std::vector<std::string> OutputPlan::finish_run(const std::filesystem::path& out
       try {
         if (!context_)
           context_ = std::make_shared<OffscreenContext>(plots->size.width, plots->size.height);
-        PlotSize size = plots->size;
-        if (job.draw == &plot_analytic_check) size.height = size.height * 2 / 3;
-        job.draw(*context_, read_csv(csv), out_dir / job.png, size);
+        job.draw(*context_, read_csv(csv), out_dir / job.png, job.size);
         report.push_back(std::string("plots: wrote ") + job.png);
       } catch (const std::exception& e) {
         report.push_back(std::string("plots: could not draw ") + job.png + ": " + e.what());
