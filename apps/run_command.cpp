@@ -66,6 +66,9 @@ void print_summary(const TankRun& run, const Json& summary) {
   std::printf("  wall time                %.2f s\n", summary["wall_seconds"].get<double>());
   std::printf("  particle-steps per s     %.3e\n", summary["particle_steps_per_second"].get<double>());
   std::printf("  largest |rho/rho0 - 1|   %.4f %%\n", 100.0 * run.state().max_compression);
+  const double mach = run.state().max_speed / run.spec().model.c0;
+  std::printf("  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
+              mach > 0.1 ? "  (over 0.1 c0: raise sound_speed.expected_max_speed)" : "");
   for (const auto& report : run.phase_reports()) {
     if (report.fill_fractions.size() < 2) continue;
     std::printf("  fill fractions at end of %s:", report.name.c_str());
@@ -153,9 +156,8 @@ int run_command(const std::vector<std::string>& args) {
     write_json(out / "summary.json", summary);
     print_summary(run, summary);
 #ifdef SLOSHSPH_HAVE_VIZ
-    if (status == 0) {
-      for (const auto& line : viz_plan.finish_run(out)) std::printf("  %s\n", line.c_str());
-    }
+    // Also after a blow-up: the frames and histories up to it are what explains it.
+    for (const auto& line : viz_plan.finish_run(out)) std::printf("  %s\n", line.c_str());
 #endif
     std::printf("  outputs in %s\n", out.string().c_str());
     return status;

@@ -8,6 +8,7 @@ add_executable(solver_tests
   test_forces.cpp
   test_geometry.cpp
   test_cases.cpp
+  test_wingtank.cpp
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
 target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -175,7 +175,10 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     for (const auto& p : spec.geometry.outline) low = std::min(low, up.dot(p));
     if (has_fraction) {
       spec.fill.fraction = fill.number("fraction", 0.5, Range{0.0, 1.0, true, false});
-      spec.fluid_height = fill_level(spec.geometry, up, *spec.fill.fraction) - low;
+      // A tilted fill can span more height along `up` than any compartment holds.
+      Point2 lower, upper;
+      spec.geometry.bounds(lower, upper);
+      spec.fluid_height = std::min(fill_level(spec.geometry, up, *spec.fill.fraction) - low, upper.y() - lower.y());
     } else {
       double top = -std::numeric_limits<double>::infinity(), bottom = -top;
       for (ConfigNode block : fill.children("blocks")) {
@@ -217,7 +220,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.model.c0 = sound.number("c0", factor * spec.expected_max_speed, Range::positive());
     sound.derived("resolved_c0", spec.model.c0);
     sound.derived("p0", spec.model.rho0 * spec.model.c0 * spec.model.c0 / 7.0);
-    sound.derived("expected_compression", std::pow(spec.expected_max_speed / spec.model.c0, 2));
+    // Stagnation estimate: rho v^2 / 2 = c0^2 drho, so drho / rho = (v / c0)^2 / 2.
+    sound.derived("expected_compression", 0.5 * std::pow(spec.expected_max_speed / spec.model.c0, 2));
     sound.finish();
   }
   {
@@ -234,7 +238,9 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   {
     ConfigNode walls = root.child("walls");
     walls.choice("model", "lennard_jones", {"lennard_jones"});
-    spec.wall_spacing = walls.number("spacing_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
+    // Wall particles closer than r0 make the repulsive potential smooth along the wall, so fluid
+    // sliding along it is not kicked by the bumps between wall particles.
+    spec.wall_spacing = walls.number("spacing_over_dx", 0.25, Range::closed(0.05, 2.0)) * spec.model.dx;
     spec.model.wall_r0 = walls.number("r0_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
     // Monaghan (1994): D of the order of the largest squared speed; 5 g H for a dam break.
     const double strength_factor = walls.number("strength_factor", 5.0, Range::positive());

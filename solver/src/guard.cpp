@@ -10,10 +10,11 @@ template <int Dim>
 void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
   const auto& f = state.fluid;
   const std::size_t n = f.size();
-  double worst = 0.0;
+  double worst = 0.0, fastest2 = 0.0;
   bool bad = false;
-#pragma omp parallel for schedule(static) reduction(max : worst) reduction(|| : bad)
+#pragma omp parallel for schedule(static) reduction(max : worst, fastest2) reduction(|| : bad)
   for (std::size_t i = 0; i < n; ++i) {
+    fastest2 = std::max(fastest2, f.velocity[i].squaredNorm());
     const double deviation = std::abs(f.density[i] / rho0 - 1.0);
     worst = std::max(worst, deviation);
     const bool finite = f.position[i].allFinite() && f.velocity[i].allFinite() &&
@@ -23,6 +24,7 @@ void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
     bad = bad || !finite || !inside || !(deviation <= max_density_deviation);
   }
   state.max_compression = std::max(state.max_compression, worst);
+  state.max_speed = std::max(state.max_speed, std::sqrt(fastest2));
   if (!bad) return;
   // Find the first offender in a fixed order so that the message is reproducible.
   for (std::size_t i = 0; i < n; ++i) {

@@ -204,6 +204,8 @@ Json TankRun::summary() const {
       wall_seconds_ > 0.0 ? static_cast<double>(steps_run_) * static_cast<double>(state_.fluid.size()) / wall_seconds_ : 0.0;
   s["max_compression"] = state_.max_compression;
   s["min_dt"] = state_.min_dt;
+  s["max_speed"] = state_.max_speed;
+  s["c0"] = spec_.model.c0;
   s["neighbour_pairs_per_particle"] =
       state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) / static_cast<double>(state_.fluid.size()) : 0.0;
   Json phases = Json::array();

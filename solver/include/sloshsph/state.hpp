@@ -15,6 +15,7 @@ struct SimulationState {
   double dt = 0.0;            // the last step's dt
   double max_compression = 0.0;  // largest |rho/rho0 - 1| seen so far
   double min_dt = 0.0;        // smallest dt taken so far (0: none yet)
+  double max_speed = 0.0;     // largest fluid speed seen so far (check against c0 / 10)
 };
 
 }  // namespace sloshsph

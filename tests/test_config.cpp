@@ -1,0 +1,99 @@
+#include "sloshsph/case.hpp"
+#include "sloshsph/config.hpp"
+
+#include <gtest/gtest.h>
+
+namespace sloshsph {
+namespace {
+
+Json minimal_case() {
+  return Json::parse(R"({
+    "name": "t",
+    "geometry": {"type": "box", "width": 1.0, "height": 0.5},
+    "fill": {"blocks": [{"lower": [0, 0], "upper": [0.5, 0.25]}]},
+    "resolution": {"dx": 0.05},
+    "phases": [{"name": "run", "duration": 0.1}]
+  })");
+}
+
+std::string error_path(const Json& document) {
+  try {
+    parse_case(document, ".");
+  } catch (const ConfigError& e) {
+    return e.path();
+  }
+  return "";
+}
+
+TEST(Config, MinimalCaseResolvesWithDefaultsAndDerivedValues) {
+  const CaseSpec spec = parse_case(minimal_case(), ".");
+  EXPECT_DOUBLE_EQ(spec.model.rho0, 817.0);
+  EXPECT_DOUBLE_EQ(spec.model.h, 1.3 * 0.05);
+  EXPECT_GT(spec.model.c0, 0.0);
+  EXPECT_TRUE(spec.resolved["sound_speed"].contains("resolved_c0"));
+  EXPECT_EQ(spec.resolved["fluid"]["viscosity"].get<double>(), 2.2e-3);
+  // compression estimate (v / c0)^2 stays under 1 %
+  EXPECT_LT(spec.resolved["sound_speed"]["expected_compression"].get<double>(), 0.01);
+}
+
+TEST(Config, UnknownKeyIsNamedWithItsPath) {
+  Json d = minimal_case();
+  d["resolution"]["dxx"] = 1.0;
+  EXPECT_EQ(error_path(d), "/resolution/dxx");
+  d = minimal_case();
+  d["colour"] = "red";
+  EXPECT_EQ(error_path(d), "/colour");
+}
+
+TEST(Config, WrongTypeAndOutOfRangeAreNamed) {
+  Json d = minimal_case();
+  d["resolution"]["dx"] = "small";
+  EXPECT_EQ(error_path(d), "/resolution/dx");
+  d = minimal_case();
+  d["resolution"]["dx"] = -1.0;
+  EXPECT_EQ(error_path(d), "/resolution/dx");
+  d = minimal_case();
+  d["phases"][0]["duration"] = 0;
+  EXPECT_EQ(error_path(d), "/phases/0/duration");
+  d = minimal_case();
+  d["resolution"]["kernel"] = "gaussian";
+  EXPECT_EQ(error_path(d), "/resolution/kernel");
+  d = minimal_case();
+  d["geometry"] = {{"type", "wing_tank"}, {"gap_fraction", 0.2}};
+  EXPECT_EQ(error_path(d), "/geometry/gap_fraction");
+}
+
+TEST(Config, MissingRequiredKeyIsNamed) {
+  Json d = minimal_case();
+  d["resolution"].erase("dx");
+  EXPECT_EQ(error_path(d), "/resolution/dx");
+  d = minimal_case();
+  d.erase("phases");
+  EXPECT_EQ(error_path(d), "/phases");
+}
+
+TEST(Config, ErrorMessageSaysWhatWasExpected) {
+  Json d = minimal_case();
+  d["resolution"]["h_over_dx"] = 10.0;
+  try {
+    parse_case(d, ".");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("[0.5, 3]"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, OverridesSetNestedKeysAndParseValues) {
+  Json d = minimal_case();
+  apply_override(d, "resolution.dx=0.025");
+  apply_override(d, "phases.0.name=gust");
+  apply_override(d, "physics.density_diffusion.enabled=true");
+  EXPECT_DOUBLE_EQ(d["resolution"]["dx"].get<double>(), 0.025);
+  EXPECT_EQ(d["phases"][0]["name"].get<std::string>(), "gust");
+  EXPECT_TRUE(d["physics"]["density_diffusion"]["enabled"].get<bool>());
+  EXPECT_THROW(apply_override(d, "novalue"), ConfigError);
+  EXPECT_THROW(apply_override(d, "phases.3.name=x"), ConfigError);
+}
+
+}  // namespace
+}  // namespace sloshsph

@@ -1,0 +1,158 @@
+#include "sloshsph/body_force.hpp"
+#include "sloshsph/eos.hpp"
+#include "sloshsph/forces.hpp"
+#include "sloshsph/integrator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace sloshsph {
+namespace {
+
+ModelParameters test_model() {
+  ModelParameters m;
+  m.kernel = KernelType::cubic_spline;
+  m.dx = 0.01;
+  m.h = 0.013;
+  m.rho0 = 1000.0;
+  m.c0 = 20.0;
+  m.alpha = 0.05;
+  m.mu = 1e-3;
+  return m;
+}
+
+// A jittered block of fluid with random velocities and densities, no walls.
+SimulationState<2> random_block(unsigned seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), speed(-0.5, 0.5), density(995.0, 1010.0);
+  SimulationState<2> s;
+  s.fluid.resize(30 * 20);
+  for (int i = 0; i < 30; ++i) {
+    for (int j = 0; j < 20; ++j) {
+      const std::size_t k = static_cast<std::size_t>(i * 20 + j);
+      s.fluid.position[k] = Vec<2>((i + jitter(random)) * 0.01, (j + jitter(random)) * 0.01);
+      s.fluid.velocity[k] = Vec<2>(speed(random), speed(random));
+      s.fluid.density[k] = density(random);
+      s.fluid.mass[k] = 0.1 * (1.0 + 0.1 * jitter(random));
+      s.fluid.id[k] = static_cast<std::int64_t>(k);
+    }
+  }
+  return s;
+}
+
+Vec<2> total_momentum(const ParticleSet<2>& f) {
+  Vec<2> p = Vec<2>::Zero();
+  for (std::size_t i = 0; i < f.size(); ++i) p += f.mass[i] * f.velocity[i];
+  return p;
+}
+
+TEST(Forces, PairForcesSumToZeroWithoutWallsAndBodyForce) {
+  for (const bool diffusion : {false, true}) {
+    ModelParameters model = test_model();
+    model.density_diffusion = diffusion;
+    SimulationState<2> s = random_block(1);
+    Integrator<2> integrator(model, TimeStepControl{}, BlowUpGuard<2>{});
+    integrator.initialise(s, BodyForce<2>{});
+    Vec<2> force = Vec<2>::Zero();
+    double scale = 0.0;
+    for (std::size_t i = 0; i < s.fluid.size(); ++i) {
+      force += s.fluid.mass[i] * s.fluid.acceleration[i];
+      scale += s.fluid.mass[i] * s.fluid.acceleration[i].norm();
+    }
+    EXPECT_LT(force.norm(), 1e-12 * scale) << "diffusion " << diffusion;
+  }
+}
+
+TEST(Forces, LinearMomentumIsConservedToRoundOff) {
+  SimulationState<2> s = random_block(2);
+  Integrator<2> integrator(test_model(), TimeStepControl{}, BlowUpGuard<2>{});
+  const BodyForce<2> none;
+  integrator.initialise(s, none);
+  const Vec<2> before = total_momentum(s.fluid);
+  double scale = 0.0;
+  for (std::size_t i = 0; i < s.fluid.size(); ++i) scale += s.fluid.mass[i] * s.fluid.velocity[i].norm();
+  for (int step = 0; step < 200; ++step) integrator.step(s, none, integrator.stable_dt(s));
+  const Vec<2> after = total_momentum(s.fluid);
+  EXPECT_LT((after - before).norm(), 1e-12 * scale);
+}
+
+TEST(Forces, ContinuityIsZeroForRigidTranslation) {
+  SimulationState<2> s = random_block(3);
+  for (auto& v : s.fluid.velocity) v = Vec<2>(0.3, -0.1);
+  Integrator<2> integrator(test_model(), TimeStepControl{}, BlowUpGuard<2>{});
+  integrator.initialise(s, BodyForce<2>{});
+  for (const double rate : s.fluid.density_rate) EXPECT_EQ(rate, 0.0);
+}
+
+TEST(Forces, TaitEquationOfState) {
+  const TaitEos eos{817.0, 30.0};
+  EXPECT_DOUBLE_EQ(eos.p0(), 817.0 * 900.0 / 7.0);
+  EXPECT_EQ(eos.pressure(817.0), 0.0);
+  EXPECT_NEAR(eos.pressure(817.0 * 1.01), eos.p0() * (std::pow(1.01, 7) - 1.0), 1e-9 * eos.p0());
+  EXPECT_NEAR(eos.density(eos.pressure(830.0)), 830.0, 1e-9);
+}
+
+TEST(Forces, LennardJonesRepelsInsideR0Only) {
+  const LennardJonesWall wall{2.0, 0.01};
+  EXPECT_EQ(wall.acceleration(Vec<2>(0.0, 0.011), 0.011 * 0.011).norm(), 0.0);
+  EXPECT_EQ(wall.acceleration(Vec<2>(0.0, 0.01), 1e-4).norm(), 0.0);
+  const Vec<2> push = wall.acceleration(Vec<2>(0.0, 0.008), 0.008 * 0.008);
+  EXPECT_GT(push.y(), 0.0);
+  EXPECT_EQ(push.x(), 0.0);
+  // D ((r0/r)^12 - (r0/r)^4) / r
+  const double s = 0.01 / 0.008;
+  EXPECT_NEAR(push.y(), 2.0 * (std::pow(s, 12) - std::pow(s, 4)) / 0.008, 1e-9);
+}
+
+TEST(Forces, ArtificialViscosityActsOnlyOnApproachingPairs) {
+  const ArtificialViscosity av{0.1, 20.0, 0.013};
+  PairState<2> p;
+  p.r_ab = Vec<2>(0.01, 0.0);
+  p.r2 = 1e-4;
+  p.grad_w = Vec<2>(-1.0, 0.0);
+  p.rho_a = p.rho_b = 1000.0;
+  p.m_b = 0.1;
+  p.v_ab = Vec<2>(0.1, 0.0);  // separating
+  EXPECT_EQ(av.acceleration(p).norm(), 0.0);
+  p.v_ab = Vec<2>(-0.1, 0.0);  // approaching: a is pushed away from b (+x)
+  EXPECT_GT(av.acceleration(p).x(), 0.0);
+}
+
+TEST(BodyForce, GravityMinusTankAcceleration) {
+  const auto normal = std::make_shared<DecayingSinusoid>(-2.0 * 9.80665, 1.0, 1.0, 0.0, 1);
+  const auto span = std::make_shared<DecayingSinusoid>(0.2 * 9.80665, 1.0, 1.0, 0.0, 2);
+  const BodyForce<2> b(Vec<2>(0.0, -9.81), {span, normal});
+  const double t = 0.25;  // sin = 1
+  EXPECT_NEAR(b.at(t).y(), -9.81 + 2.0 * 9.80665 * std::exp(-0.25), 1e-12);
+  EXPECT_NEAR(b.at(t).x(), -0.2 * 9.80665 * std::exp(-0.25), 1e-12);
+  EXPECT_EQ(b.at(0.0).y(), -9.81);
+  const TableSignal table({0.0, 1.0, 2.0}, {0.0, 10.0, 0.0});
+  EXPECT_DOUBLE_EQ(table.value(0.5), 5.0);
+  EXPECT_DOUBLE_EQ(table.value(1.75), 2.5);
+  EXPECT_DOUBLE_EQ(table.value(3.0), 0.0);
+}
+
+TEST(Guard, NamesStepParticleAndQuantity) {
+  SimulationState<2> s = random_block(4);
+  s.step = 17;
+  s.fluid.density[5] = 1200.0;
+  BlowUpGuard<2> guard;
+  guard.rho0 = 1000.0;
+  guard.max_density_deviation = 0.05;
+  try {
+    guard.check(s);
+    FAIL() << "expected a blow-up";
+  } catch (const BlowUp& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("step 17"), std::string::npos) << what;
+    EXPECT_NE(what.find("id 5"), std::string::npos) << what;
+    EXPECT_NE(what.find("density"), std::string::npos) << what;
+  }
+  s.fluid.density[5] = 1000.0;
+  s.fluid.velocity[9].x() = std::nan("");
+  EXPECT_THROW(guard.check(s), BlowUp);
+}
+
+}  // namespace
+}  // namespace sloshsph

@@ -1,0 +1,115 @@
+#include "sloshsph/geometry.hpp"
+#include "sloshsph/run.hpp"
+#include "sloshsph/scene.hpp"
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace sloshsph {
+namespace {
+
+TEST(WingTank, TenCompartmentsOfEqualWidth) {
+  const TankGeometry g = make_wing_tank(WingTankSpec{});
+  ASSERT_EQ(g.compartment_count(), 10u);
+  EXPECT_EQ(g.compartment_names.front(), "C01");
+  EXPECT_EQ(g.compartment_names.back(), "C10");
+  for (std::size_t c = 0; c < 10; ++c) EXPECT_NEAR(g.compartment_width(c), 0.9, 1e-12);
+  EXPECT_NEAR(g.area(), 9.0 * 0.5, 1e-12);  // mean height 0.5 m: length / height = 18
+}
+
+TEST(WingTank, RibGapsAreTheRequestedFractionOfTheLocalRibHeight) {
+  WingTankSpec spec;
+  spec.gap_fractions = {0.04, 0.05, 0.06, 0.07, 0.08, 0.06, 0.06, 0.06, 0.06};
+  const TankGeometry g = make_wing_tank(spec);
+  std::size_t piece = 0;
+  for (int r = 0; r < 9; ++r) {
+    const double x = 0.9 * (r + 1);
+    const double height = spec.height_at(x);
+    const bool hole = r >= 5;
+    const Polyline2& lower_piece = g.ribs[piece];
+    const Polyline2& upper_piece = g.ribs[piece + (hole ? 1 : 0)];
+    EXPECT_NEAR(lower_piece.front().x(), x, 1e-12);
+    EXPECT_NEAR(lower_piece.front().y() / height, spec.gap_fractions[static_cast<std::size_t>(r)], 1e-12) << "rib " << r;
+    EXPECT_NEAR((height - upper_piece.back().y()) / height, spec.gap_fractions[static_cast<std::size_t>(r)], 1e-12);
+    if (hole) {
+      // Lightening hole at mid-height, 6 % of the rib height.
+      const double hole_low = lower_piece.back().y(), hole_high = upper_piece.front().y();
+      EXPECT_NEAR(0.5 * (hole_low + hole_high), 0.5 * height, 1e-12);
+      EXPECT_NEAR((hole_high - hole_low) / height, 0.06, 1e-12);
+    }
+    piece += hole ? 2 : 1;
+  }
+  EXPECT_EQ(piece, g.ribs.size());
+  EXPECT_EQ(g.ribs.size(), 5u + 2u * 4u);  // holes in the four outboard ribs only
+}
+
+TEST(WingTank, UpperSkinTapersFromRootToTip) {
+  const TankGeometry g = make_wing_tank(WingTankSpec{});
+  EXPECT_TRUE(g.inside(Point2(0.1, 0.59)));
+  EXPECT_FALSE(g.inside(Point2(8.9, 0.45)));
+  EXPECT_TRUE(g.inside(Point2(8.9, 0.39)));
+}
+
+TEST(Scene, SkinSegmentsCoverEachCompartmentSkin) {
+  const TankGeometry g = make_wing_tank(WingTankSpec{});
+  std::vector<SkinSegment> segments = skin_segments(g);
+  ParticleSet<2> walls;
+  place_walls(g, 0.01, walls, segments);
+  ASSERT_EQ(segments.size(), 20u);
+  EXPECT_EQ(segments[0].name, "C01_U");
+  EXPECT_EQ(segments[1].name, "C01_L");
+  for (std::size_t c = 0; c < 10; ++c) {
+    EXPECT_NEAR(segments[2 * c + 1].length, 0.9, 0.011) << segments[2 * c + 1].name;
+    EXPECT_NEAR(segments[2 * c].length, std::hypot(0.9, 0.02), 0.011) << segments[2 * c].name;
+  }
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    if (walls.segment[w] < 0) continue;
+    const bool upper = walls.segment[w] % 2 == 0;
+    EXPECT_EQ(upper, walls.normal[w].y() < 0.0);  // inward normals
+  }
+}
+
+TEST(Scene, FillFractionUnderTiltedGravity) {
+  const TankGeometry g = make_wing_tank(WingTankSpec{});
+  const double angle = 5.0 * M_PI / 180.0;
+  const Point2 up(std::sin(angle), std::cos(angle));
+  for (const double fraction : {0.3, 0.8}) {
+    const double level = fill_level(g, up, fraction);
+    EXPECT_NEAR(std::abs(polygon_area(clip_below(g.outline, up, level))), fraction * g.area(), 1e-9);
+  }
+}
+
+std::size_t fill_count(const std::string& file) {
+  const CaseSpec spec = testing::parse(testing::load_case(file));
+  const TankRun run(spec);
+  return run.state().fluid.size();
+}
+
+TEST(Scene, ReferenceCasesStartWithTheStudysParticleCounts) {
+  EXPECT_NEAR(static_cast<double>(fill_count("cases/wingtank_30.json")), 49333.0, 0.02 * 49333.0);
+  EXPECT_NEAR(static_cast<double>(fill_count("cases/wingtank_80.json")), 141306.0, 0.02 * 141306.0);
+}
+
+TEST(Scene, ThirtyPercentFillHoldsFuelOnlyInboard) {
+  const CaseSpec spec = testing::parse(testing::load_case("cases/wingtank_30.json", {"resolution.dx=0.02"}));
+  const TankRun run(spec);
+  const CompartmentTally t = tally_compartments(spec.geometry, run.state().fluid);
+  for (std::size_t c = 0; c < 6; ++c) EXPECT_GT(t.mass[c], 0.0) << "C0" << c + 1;
+  for (std::size_t c = 7; c < 10; ++c) EXPECT_EQ(t.mass[c], 0.0) << "C" << c + 1;
+  for (std::size_t c = 0; c + 1 < 10; ++c) EXPECT_GE(t.mass[c], t.mass[c + 1]);
+}
+
+TEST(Scene, FluidKeepsClearOfWallsAndIsTaggedByCompartment) {
+  const CaseSpec spec = testing::parse(testing::load_case("cases/wingtank_80.json", {"resolution.dx=0.02"}));
+  const TankRun run(spec);
+  const auto& f = run.state().fluid;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    ASSERT_GE(spec.geometry.distance_to_walls(f.position[i]), 0.5 * spec.model.dx * (1 - 1e-9));
+    ASSERT_EQ(f.origin[i], spec.geometry.compartment_of(f.position[i]));
+  }
+}
+
+}  // namespace
+}  // namespace sloshsph

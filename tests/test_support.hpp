@@ -1,0 +1,30 @@
+#pragma once
+// Helpers for tests that run cases from cases/.
+#include "sloshsph/case.hpp"
+#include "sloshsph/run.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sloshsph::testing {
+
+inline std::filesystem::path source_dir() { return SLOSHSPH_SOURCE_DIR; }
+
+inline Json load_case(const std::string& relative, const std::vector<std::string>& overrides = {}) {
+  Json d = load_json_file((source_dir() / relative).string());
+  for (const auto& o : overrides) apply_override(d, o);
+  return d;
+}
+
+inline CaseSpec parse(const Json& d) { return parse_case(d, source_dir() / "cases"); }
+
+// A fresh, empty output folder per test.
+inline std::filesystem::path scratch_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("sloshsph_test_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace sloshsph::testing
