@@ -5,5 +5,6 @@
 namespace sloshsph::app {
 
 int run_command(const std::vector<std::string>& args);
+int bench_command(const std::vector<std::string>& args);
 
 }  // namespace sloshsph::app

@@ -15,6 +15,9 @@ usage:
       Run a case. Outputs (resolved.json, summary.json, CSV histories and whatever the
       case's "output" section asks for) go to DIR (default: runs/<case name>).
       --set overrides any case key, e.g. --set resolution.dx=0.01 --set phases.1.duration=2
+  sloshsph bench [CASE.json] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
+      Time N steps (default 100, after 200 settling steps) of a case (default
+      cases/wingtank_80.json) with no output, on each thread count; print rates and peak memory.
   sloshsph --help
 
 exit codes: 0 done, 1 runtime error, 2 invalid case or arguments, 3 blow-up (run stopped)
@@ -31,6 +34,7 @@ int main(int argc, char** argv) {
   const std::string command = args[0];
   args.erase(args.begin());
   if (command == "run") return sloshsph::app::run_command(args);
+  if (command == "bench") return sloshsph::app::bench_command(args);
   std::fprintf(stderr, "error: unknown command \"%s\" (see sloshsph --help)\n", command.c_str());
   return 2;
 }

@@ -1,0 +1,137 @@
+// `sloshsph bench`: times a fixed number of steps of a case at full resolution, with no output,
+// on 1 and 2 threads (or the counts given), and reports rates and peak memory.
+#include <omp.h>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "commands.hpp"
+#include "sloshsph/case.hpp"
+#include "sloshsph/run.hpp"
+
+namespace sloshsph::app {
+namespace {
+
+struct BenchArguments {
+  std::string case_file = "cases/wingtank_80.json";
+  std::vector<std::string> overrides;
+  std::uint64_t settle_steps = 200;
+  std::uint64_t steps = 100;
+  std::vector<int> threads{1, 2};
+};
+
+std::vector<int> parse_thread_list(const std::string& text) {
+  std::vector<int> counts;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    const int n = std::stoi(item);
+    if (n < 1) throw ConfigError("--threads", "thread counts must be positive");
+    counts.push_back(n);
+  }
+  if (counts.empty()) throw ConfigError("--threads", "expects a list such as 1,2");
+  return counts;
+}
+
+BenchArguments parse_arguments(const std::vector<std::string>& args) {
+  BenchArguments a;
+  bool case_given = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
+      return args[++i];
+    };
+    if (arg == "--set") {
+      a.overrides.push_back(value());
+    } else if (arg == "--steps") {
+      a.steps = std::stoull(value());
+    } else if (arg == "--settle") {
+      a.settle_steps = std::stoull(value());
+    } else if (arg == "--threads") {
+      a.threads = parse_thread_list(value());
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw ConfigError(arg, "unknown option (see sloshsph --help)");
+    } else if (!case_given) {
+      a.case_file = arg;
+      case_given = true;
+    } else {
+      throw ConfigError(arg, "only one case file expected");
+    }
+  }
+  if (a.steps == 0) throw ConfigError("--steps", "must be at least 1");
+  return a;
+}
+
+double peak_resident_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) * 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+}  // namespace
+
+int bench_command(const std::vector<std::string>& args) {
+  BenchArguments arguments;
+  CaseSpec spec;
+  try {
+    arguments = parse_arguments(args);
+    Json document = load_json_file(arguments.case_file);
+    for (const auto& o : arguments.overrides) apply_override(document, o);
+    spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+
+  try {
+    using Clock = std::chrono::steady_clock;
+    // No analyzers or observers: the run only steps. The settling steps (the case's first,
+    // damped phase) take the fill off its lattice so that the timed steps see a real state.
+    TankRun run(spec);
+    const std::size_t fluid = run.state().fluid.size();
+    std::printf("bench %s: %zu fluid + %zu wall particles, dx = %g m, h = %g m\n",
+                spec.name.c_str(), fluid, run.state().walls.size(), spec.model.dx, spec.model.h);
+    const auto settle_start = Clock::now();
+    run.run({}, arguments.settle_steps);
+    std::printf("settled %llu steps in %.2f s (threads %d)\n",
+                static_cast<unsigned long long>(arguments.settle_steps),
+                std::chrono::duration<double>(Clock::now() - settle_start).count(),
+                omp_get_max_threads());
+
+    std::printf("%8s %7s %10s %22s %19s %20s\n", "threads", "steps", "wall_s",
+                "particle_steps_per_s", "pairs_per_particle", "pair_evals_per_s");
+    double first_rate = 0.0;
+    for (const int threads : arguments.threads) {
+      omp_set_num_threads(threads);
+      const auto start = Clock::now();
+      run.run({}, arguments.steps);
+      const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      const double steps = static_cast<double>(arguments.steps);
+      const double rate = steps * static_cast<double>(fluid) / seconds;
+      // Fluid-fluid pairs within the support, each counted from both sides, per step.
+      const double pairs = static_cast<double>(run.integrator().rates().last_pair_count());
+      std::printf("%8d %7llu %10.3f %22.4e %19.2f %20.4e\n", threads,
+                  static_cast<unsigned long long>(arguments.steps), seconds, rate,
+                  pairs / static_cast<double>(fluid), pairs * steps / seconds);
+      if (first_rate == 0.0) {
+        first_rate = rate;
+      } else {
+        std::printf("%8s speed-up over %d thread(s): %.3f\n", "", arguments.threads.front(),
+                    rate / first_rate);
+      }
+    }
+    const double peak = peak_resident_bytes();
+    std::printf("peak resident memory %.1f MiB = %.0f bytes per fluid particle\n",
+                peak / (1024.0 * 1024.0), peak / static_cast<double>(fluid));
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace sloshsph::app
