@@ -7,6 +7,7 @@ add_library(sloshsph_solver
   src/analysis.cpp
   src/body_force.cpp
   src/case.cpp
+  src/checkpoint.cpp
   src/config.cpp
   src/geometry.cpp
   src/guard.cpp
@@ -17,5 +18,10 @@ add_library(sloshsph_solver
 )
 target_include_directories(sloshsph_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sloshsph_solver
+find_package(HDF5 REQUIRED COMPONENTS C)
+# HDF5 stays private: checkpoint.hpp exposes none of its types.
+target_include_directories(sloshsph_solver PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(sloshsph_solver PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
+target_link_libraries(sloshsph_solver PRIVATE ${HDF5_C_LIBRARIES})
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   PRIVATE sloshsph_warnings sloshsph_optimisation)

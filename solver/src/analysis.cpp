@@ -16,7 +16,53 @@ std::ofstream open_csv(const std::filesystem::path& file) {
   return out;
 }
 
+// Doubles go through JSON exactly: nlohmann writes the shortest text that reads back as the
+// same double.
+std::vector<double> doubles(const Json& saved, const char* key) { return saved.at(key).get<std::vector<double>>(); }
+
 }  // namespace
+
+// ---------------------------------------------------------------- CSV histories
+
+CsvHistory::CsvHistory(std::filesystem::path file, std::string header)
+    : file_(std::move(file)), header_(std::move(header)) {}
+
+void CsvHistory::open_fresh() {
+  stream_ = open_csv(file_);
+  stream_ << header_ << '\n';
+  stream_.flush();
+}
+
+void CsvHistory::ensure_open() {
+  if (!stream_.is_open()) open_fresh();
+}
+
+std::ofstream& CsvHistory::out() {
+  ensure_open();
+  return stream_;
+}
+
+std::uint64_t CsvHistory::bytes() const {
+  if (!stream_.is_open()) return 0;
+  stream_.flush();
+  return static_cast<std::uint64_t>(stream_.tellp());
+}
+
+void CsvHistory::resume(std::uint64_t bytes) {
+  if (stream_.is_open()) stream_.close();
+  std::error_code error;
+  const auto size = std::filesystem::file_size(file_, error);
+  if (bytes == 0 || error || size < bytes) {
+    open_fresh();
+    return;
+  }
+  std::filesystem::resize_file(file_, bytes);
+  // Not ios::app: tellp() must report the length for the next checkpoint.
+  stream_.open(file_, std::ios::in | std::ios::out);
+  stream_.seekp(0, std::ios::end);
+  if (!stream_) throw std::runtime_error("cannot append to " + file_.string());
+  stream_.precision(9);
+}
 
 CompartmentTally tally_compartments(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
   CompartmentTally t;
@@ -40,24 +86,26 @@ CompartmentTally tally_compartments(const TankGeometry& geometry, const Particle
 SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry, std::vector<SkinSegment> segments,
                                          double every, const std::filesystem::path& directory,
                                          const std::string& analytic_compartment)
-    : geometry_(geometry), segments_(std::move(segments)), every_(every) {
-  csv_ = open_csv(directory / "pressures.csv");
-  csv_ << "t";
-  for (const auto& s : segments_) csv_ << ',' << s.name;
-  csv_ << '\n';
+    : geometry_(geometry),
+      segments_(std::move(segments)),
+      every_(every),
+      csv_(directory / "pressures.csv", [&] {
+        std::string header = "t";
+        for (const auto& s : segments_) header += "," + s.name;
+        return header;
+      }()) {
   for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
     if (geometry.compartment_names[c] == analytic_compartment) check_compartment_ = static_cast<int>(c);
   }
-  if (check_compartment_ >= 0) {
-    check_csv_ = open_csv(directory / "analytic_check.csv");
-    check_csv_ << "t,computed,analytic\n";
-  }
+  if (check_compartment_ >= 0) check_csv_.emplace(directory / "analytic_check.csv", "t,computed,analytic");
   force_time_.assign(segments_.size(), 0.0);
   peak_.assign(segments_.size(), 0.0);
   peak_time_.assign(segments_.size(), 0.0);
 }
 
 void SkinPressureSampler::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+  csv_.ensure_open();
+  if (check_csv_) check_csv_->ensure_open();
   recording_ = phase.record;
   phase_ = phase.name;
   window_start_ = state.time;
@@ -83,26 +131,27 @@ void SkinPressureSampler::after_step(const SimulationState<2>& state, const Poin
 
 void SkinPressureSampler::write_row(const SimulationState<2>& state) {
   const double t = state.time;
-  csv_ << t;
+  std::ofstream& csv = csv_.out();
+  csv << t;
   std::vector<double> pressure(segments_.size(), 0.0);
   for (std::size_t s = 0; s < segments_.size(); ++s) {
     pressure[s] = segments_[s].length > 0.0 ? force_time_[s] / (window_time_ * segments_[s].length) : 0.0;
-    csv_ << ',' << pressure[s];
+    csv << ',' << pressure[s];
     if (std::abs(pressure[s]) > std::abs(peak_[s])) {
       peak_[s] = pressure[s];
       peak_time_[s] = t;
     }
   }
-  csv_ << '\n';
-  csv_.flush();
-  if (check_compartment_ >= 0) {
+  csv << '\n';
+  csv.flush();
+  if (check_csv_) {
     const std::size_t c = static_cast<std::size_t>(check_compartment_);
     const double computed = pressure[2 * c + 1] - pressure[2 * c];
     const double mass = tally_compartments(geometry_, state.fluid).mass[c];
     const double normal_acceleration = -body_normal_time_ / window_time_;
     const double analytic = mass * normal_acceleration / geometry_.compartment_width(c);
-    check_csv_ << t << ',' << computed << ',' << analytic << '\n';
-    check_csv_.flush();
+    check_csv_->out() << t << ',' << computed << ',' << analytic << '\n';
+    check_csv_->out().flush();
     error2_ += (computed - analytic) * (computed - analytic);
     reference2_ += analytic * analytic;
   }
@@ -130,27 +179,82 @@ void SkinPressureSampler::summarise(Json& summary) const {
   }
 }
 
+Json SkinPressureSampler::save_state() const {
+  return {{"recording", recording_},
+          {"phase", phase_},
+          {"window_start", window_start_},
+          {"window_time", window_time_},
+          {"force_time", force_time_},
+          {"body_normal_time", body_normal_time_},
+          {"peak", peak_},
+          {"peak_time", peak_time_},
+          {"error2", error2_},
+          {"reference2", reference2_},
+          {"rows", rows_},
+          {"csv_bytes", csv_.bytes()},
+          {"check_csv_bytes", check_csv_ ? check_csv_->bytes() : 0}};
+}
+
+void SkinPressureSampler::restore_state(const Json& saved) {
+  const auto force_time = doubles(saved, "force_time");
+  if (force_time.size() != segments_.size()) {
+    throw std::runtime_error("checkpointed skin pressures have " + std::to_string(force_time.size()) +
+                             " segments, the tank has " + std::to_string(segments_.size()));
+  }
+  recording_ = saved.at("recording").get<bool>();
+  phase_ = saved.at("phase").get<std::string>();
+  window_start_ = saved.at("window_start").get<double>();
+  window_time_ = saved.at("window_time").get<double>();
+  force_time_ = force_time;
+  body_normal_time_ = saved.at("body_normal_time").get<double>();
+  peak_ = doubles(saved, "peak");
+  peak_time_ = doubles(saved, "peak_time");
+  error2_ = saved.at("error2").get<double>();
+  reference2_ = saved.at("reference2").get<double>();
+  rows_ = saved.at("rows").get<std::size_t>();
+  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+  if (check_csv_) check_csv_->resume(saved.at("check_csv_bytes").get<std::uint64_t>());
+}
+
 // ---------------------------------------------------------------- centre of gravity
 
 CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, double rho0, double every,
                                                const std::filesystem::path& directory)
-    : geometry_(geometry), rho0_(rho0), every_(every) {
+    : geometry_(geometry),
+      rho0_(rho0),
+      every_(every),
+      cog_csv_(directory / "cog.csv", [&] {
+        std::string header = "t,x,y";
+        for (const auto& name : geometry.compartment_names) header += "," + name + "_x," + name + "_y";
+        return header;
+      }()),
+      compartments_csv_(directory / "compartments.csv", [&] {
+        std::string header = "t";
+        for (const auto& name : geometry.compartment_names) header += "," + name + "_mass," + name + "_fill";
+        return header;
+      }()) {
   for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
     areas_.push_back(std::abs(polygon_area(geometry.compartment_outline(c))));
   }
-  cog_csv_ = open_csv(directory / "cog.csv");
-  compartments_csv_ = open_csv(directory / "compartments.csv");
-  cog_csv_ << "t,x,y";
-  compartments_csv_ << "t";
-  for (const auto& name : geometry.compartment_names) {
-    cog_csv_ << ',' << name << "_x," << name << "_y";
-    compartments_csv_ << ',' << name << "_mass," << name << "_fill";
-  }
-  cog_csv_ << '\n';
-  compartments_csv_ << '\n';
+}
+
+Json CentreOfGravitySampler::save_state() const {
+  return {{"recording", recording_},
+          {"next", next_},
+          {"cog_csv_bytes", cog_csv_.bytes()},
+          {"compartments_csv_bytes", compartments_csv_.bytes()}};
+}
+
+void CentreOfGravitySampler::restore_state(const Json& saved) {
+  recording_ = saved.at("recording").get<bool>();
+  next_ = saved.at("next").get<double>();
+  cog_csv_.resume(saved.at("cog_csv_bytes").get<std::uint64_t>());
+  compartments_csv_.resume(saved.at("compartments_csv_bytes").get<std::uint64_t>());
 }
 
 void CentreOfGravitySampler::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+  cog_csv_.ensure_open();
+  compartments_csv_.ensure_open();
   recording_ = phase.record;
   next_ = state.time;
 }
@@ -160,16 +264,18 @@ void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const P
   next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
   const CompartmentTally t = tally_compartments(geometry_, state.fluid);
   const Point2 cog = t.total_moment / t.total_mass;
-  cog_csv_ << state.time << ',' << cog.x() << ',' << cog.y();
-  compartments_csv_ << state.time;
+  std::ofstream& cog_csv = cog_csv_.out();
+  std::ofstream& compartments_csv = compartments_csv_.out();
+  cog_csv << state.time << ',' << cog.x() << ',' << cog.y();
+  compartments_csv << state.time;
   for (std::size_t c = 0; c < t.mass.size(); ++c) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const Point2 local = t.mass[c] > 0.0 ? Point2(t.moment[c] / t.mass[c]) : Point2(nan, nan);
-    cog_csv_ << ',' << local.x() << ',' << local.y();
-    compartments_csv_ << ',' << t.mass[c] << ',' << t.mass[c] / rho0_ / areas_[c];
+    cog_csv << ',' << local.x() << ',' << local.y();
+    compartments_csv << ',' << t.mass[c] << ',' << t.mass[c] / rho0_ / areas_[c];
   }
-  cog_csv_ << '\n';
-  compartments_csv_ << '\n';
+  cog_csv << '\n';
+  compartments_csv << '\n';
 }
 
 // ---------------------------------------------------------------- surge front
@@ -195,12 +301,20 @@ double surge_front(const ParticleSet<2>& fluid, double dx) {
 }
 
 SurgeFrontTracker::SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory)
-    : dx_(dx), every_(every) {
-  csv_ = open_csv(directory / "front.csv");
-  csv_ << "t,front_x,column_height\n";
+    : dx_(dx), every_(every), csv_(directory / "front.csv", "t,front_x,column_height") {}
+
+Json SurgeFrontTracker::save_state() const {
+  return {{"recording", recording_}, {"next", next_}, {"csv_bytes", csv_.bytes()}};
+}
+
+void SurgeFrontTracker::restore_state(const Json& saved) {
+  recording_ = saved.at("recording").get<bool>();
+  next_ = saved.at("next").get<double>();
+  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
 }
 
 void SurgeFrontTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+  csv_.ensure_open();
   recording_ = phase.record;
   next_ = state.time;
 }
@@ -215,8 +329,8 @@ void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2
   for (const auto& p : f.position) {
     if (p.x() <= xmin + 2.0 * dx_) column = std::max(column, p.y() + 0.5 * dx_);
   }
-  csv_ << state.time << ',' << surge_front(f, dx_) + 0.5 * dx_ << ',' << column << '\n';
-  csv_.flush();
+  csv_.out() << state.time << ',' << surge_front(f, dx_) + 0.5 * dx_ << ',' << column << '\n';
+  csv_.out().flush();
 }
 
 // ---------------------------------------------------------------- energy
@@ -231,12 +345,32 @@ Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity) {
 }
 
 EnergyTracker::EnergyTracker(const Point2& gravity, double every, const std::filesystem::path& directory)
-    : gravity_(gravity), every_(every) {
-  csv_ = open_csv(directory / "energy.csv");
-  csv_ << "phase,t,kinetic,potential\n";
+    : gravity_(gravity), every_(every), csv_(directory / "energy.csv", "phase,t,kinetic,potential") {}
+
+Json EnergyTracker::save_state() const {
+  return {{"phase", phase_},
+          {"next", next_},
+          {"max_kinetic", max_kinetic_},
+          {"last_kinetic", last_kinetic_},
+          {"first_total", first_total_},
+          {"last_total", last_total_},
+          {"have_first", have_first_},
+          {"csv_bytes", csv_.bytes()}};
+}
+
+void EnergyTracker::restore_state(const Json& saved) {
+  phase_ = saved.at("phase").get<std::string>();
+  next_ = saved.at("next").get<double>();
+  max_kinetic_ = saved.at("max_kinetic").get<double>();
+  last_kinetic_ = saved.at("last_kinetic").get<double>();
+  first_total_ = saved.at("first_total").get<double>();
+  last_total_ = saved.at("last_total").get<double>();
+  have_first_ = saved.at("have_first").get<bool>();
+  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
 }
 
 void EnergyTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+  csv_.ensure_open();
   phase_ = phase.name;
   next_ = state.time;
 }
@@ -245,7 +379,7 @@ void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
   if (state.time < next_ - 1e-9 * every_) return;
   next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
   const Energy e = fluid_energy(state.fluid, gravity_);
-  csv_ << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential << '\n';
+  csv_.out() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential << '\n';
   max_kinetic_ = std::max(max_kinetic_, e.kinetic);
   last_kinetic_ = e.kinetic;
   if (!have_first_) first_total_ = e.kinetic + e.potential, have_first_ = true;

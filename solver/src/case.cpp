@@ -307,6 +307,12 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     if (output_hook) output_hook(output);
     output.finish();
   }
+    {
+      ConfigNode checkpoint = output.child("checkpoint");
+      spec.output.checkpoints = checkpoint.boolean("enabled", true);
+      spec.output.checkpoint_every = checkpoint.number("every", 0.0, Range::non_negative());
+      checkpoint.finish();
+    }
   root.finish();
 
   Json derived = Json::object();

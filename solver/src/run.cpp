@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace sloshsph {
 namespace {
@@ -105,6 +106,7 @@ void TankRun::begin_phase() {
   integrator_.initialise(state_, body_force_);
   for (auto& a : analyzers_) a->begin_phase(phase, state_);
   for (auto& o : observers_) o.trigger.restore(state_.time, 0);
+  next_checkpoint_time_ = state_.time + checkpoint_plan_.every;
   if (!observers_begun_) {
     for (auto& o : observers_) o.observer->begin(scene_);
     observers_begun_ = true;
@@ -126,6 +128,90 @@ void TankRun::end_phase() {
   ++phase_index_;
   phase_started_ = false;
   state_.time = 0.0;
+  checkpoint_phase_end(report.name);
+}
+
+void TankRun::checkpoint_to(const std::string& file_name) {
+  if (checkpoint_plan_.directory.empty()) return;
+  last_checkpoint_ = checkpoint_plan_.directory / file_name;
+  save_checkpoint(last_checkpoint_);
+}
+
+void TankRun::checkpoint_phase_end(const std::string& finished_phase) {
+  if (checkpoint_plan_.directory.empty()) return;
+  // checkpoint.h5 is always the newest state, so that an interrupted run resumes from it.
+  checkpoint_to("checkpoint.h5");
+  const std::filesystem::path newest = last_checkpoint_;
+  if (finished_phase == "settle") checkpoint_to("settled.h5");
+  if (phase_index_ == spec_.phases.size()) checkpoint_to("final.h5");
+  if (last_checkpoint_ != newest) last_checkpoint_ = newest;
+}
+
+RunSnapshot TankRun::snapshot() const {
+  RunSnapshot s;
+  s.resolved_case = spec_.resolved;
+  s.state = state_;
+  s.phase_index = phase_index_;
+  s.phase_started = phase_started_;
+  s.phase_name = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
+  s.reports = reports_;
+  for (const auto& a : analyzers_) {
+    const std::string key = a->checkpoint_key();
+    if (!key.empty()) s.analyzers[key] = a->save_state();
+  }
+  for (const auto& o : observers_) s.observer_triggers.push_back({o.trigger.start(), o.trigger.fired()});
+  s.next_checkpoint_time = next_checkpoint_time_;
+  s.wall_seconds = wall_seconds_;
+  if (run_started_) {
+    s.wall_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - *run_started_).count();
+  }
+  s.steps_run = steps_run_;
+  return s;
+}
+
+void TankRun::restore(const RunSnapshot& s) {
+  const auto problems = checkpoint_incompatibilities(s, spec_.resolved, state_.fluid.size(), state_.walls.size());
+  if (!problems.empty()) {
+    std::string what = "the checkpoint does not fit this case:";
+    for (const auto& p : problems) what += "\n  " + p;
+    throw CheckpointError(what);
+  }
+  state_ = s.state;
+  phase_index_ = s.phase_index;
+  phase_started_ = s.phase_started;
+  reports_ = s.reports;
+  next_checkpoint_time_ = s.next_checkpoint_time;
+  wall_seconds_ = s.wall_seconds;
+  steps_run_ = s.steps_run;
+  for (std::size_t i = 0; i < observers_.size() && i < s.observer_triggers.size(); ++i) {
+    observers_[i].trigger.restore(s.observer_triggers[i].start, s.observer_triggers[i].fired);
+  }
+  for (auto& a : analyzers_) {
+    const std::string key = a->checkpoint_key();
+    if (key.empty() || !s.analyzers.contains(key)) continue;
+    try {
+      a->restore_state(s.analyzers[key]);
+    } catch (const Json::exception& e) {
+      throw CheckpointError("checkpointed state of analyzer \"" + key + "\" is unreadable: " + e.what());
+    }
+  }
+  if (!phase_started_) return;
+  // Mid-phase: rebuild what the integrator derives from the state (neighbour grids). Its rate
+  // evaluation is replaced by the rates carried in the checkpoint, which the uninterrupted run
+  // would use for its next half kick.
+  const PhaseSpec& phase = spec_.phases[phase_index_];
+  body_force_ = phase_body_force(spec_, phase);
+  integrator_.set_damping_time(phase.damping_time);
+  SimulationState<2> carried = state_;
+  integrator_.initialise(state_, body_force_);
+  if (state_.fluid.id != carried.fluid.id) {
+    throw std::logic_error("restore: rebuilding the neighbour grid reordered the particles");
+  }
+  state_ = std::move(carried);
+  for (auto& a : analyzers_) {
+    const std::string key = a->checkpoint_key();
+    if (key.empty() || !s.analyzers.contains(key)) a->begin_phase(phase, state_);
+  }
 }
 
 bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
@@ -161,12 +247,19 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
     progress(info);
   };
 
+  run_started_ = start;
+  if (phase_started_ && !observers_begun_) {  // continuing a phase from a checkpoint
+    for (auto& o : observers_) o.observer->begin(scene_);
+    observers_begun_ = true;
+  }
   bool finished = true;
+  bool stopped_by_flag = false;
   while (phase_index_ < spec_.phases.size()) {
     if (!phase_started_) begin_phase();
     const PhaseSpec& phase = spec_.phases[phase_index_];
     while (state_.time < phase.duration * (1.0 - 1e-12)) {
-      if ((stop_flag_ && stop_flag_->load()) || (max_steps && steps_run_ - first_step >= max_steps)) {
+      stopped_by_flag = stop_flag_ && stop_flag_->load();
+      if (stopped_by_flag || (max_steps && steps_run_ - first_step >= max_steps)) {
         finished = false;
         break;
       }
@@ -179,6 +272,12 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
       const Point2 b = body_force_.at(state_.time);
       for (auto& a : analyzers_) a->after_step(state_, b);
       notify_observers(false);
+      if (checkpoint_plan_.every > 0.0 && state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
+          state_.time < phase.duration * (1.0 - 1e-12)) {  // the phase end writes its own
+        next_checkpoint_time_ += checkpoint_plan_.every *
+                                 std::max(1.0, std::floor((state_.time - next_checkpoint_time_) / checkpoint_plan_.every + 1.0));
+        checkpoint_to("checkpoint.h5");
+      }
       report();
     }
     if (!finished) break;
@@ -186,6 +285,8 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
   }
   report();
   wall_seconds_ += std::chrono::duration<double>(Clock::now() - start).count();
+  run_started_.reset();
+  if (stopped_by_flag) checkpoint_to("checkpoint.h5");
   if (finished) {
     const FrameState last = frame_state();
     for (auto& o : observers_) o.observer->end(last);

@@ -6,9 +6,11 @@
 #include "sloshsph/scene.hpp"
 #include "sloshsph/state.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,34 @@ class Analyzer {
   virtual void after_step(const SimulationState<2>& state, const Point2& body_force) = 0;
   virtual void end_phase(const SimulationState<2>& /*state*/) {}
   virtual void summarise(Json& /*summary*/) const {}
+
+  // Checkpointing. An analyzer with a key has its save_state() stored in checkpoints;
+  // restore_state() continues from it so that a restarted run writes exactly what the
+  // uninterrupted run would have (sampling windows, next sample times, file lengths).
+  virtual std::string checkpoint_key() const { return {}; }
+  virtual Json save_state() const { return Json::object(); }
+  virtual void restore_state(const Json& /*saved*/) {}
+};
+
+// A CSV history that a restarted run continues. It is opened (fresh, with its header) when
+// the first phase begins, or by resume(), which cuts the file back to the length it had at the
+// checkpoint so that rows written after it (by the run that was interrupted) are not repeated.
+class CsvHistory {
+ public:
+  CsvHistory(std::filesystem::path file, std::string header);
+  void ensure_open();
+  std::ofstream& out();
+  // Bytes written so far (0 if never opened); flushes.
+  std::uint64_t bytes() const;
+  // Starts afresh if the file is missing or shorter than bytes (e.g. a new output folder).
+  void resume(std::uint64_t bytes);
+
+ private:
+  void open_fresh();
+
+  std::filesystem::path file_;
+  std::string header_;
+  mutable std::ofstream stream_;
 };
 
 // Fluid mass, and mass-weighted position sums, per compartment by current position.
@@ -43,6 +73,9 @@ class SkinPressureSampler final : public Analyzer {
   void after_step(const SimulationState<2>& state, const Point2& body_force) override;
   void summarise(Json& summary) const override;
   double analytic_relative_l2() const;
+  std::string checkpoint_key() const override { return "pressures"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
 
  private:
   void write_row(const SimulationState<2>& state);
@@ -50,8 +83,8 @@ class SkinPressureSampler final : public Analyzer {
   const TankGeometry& geometry_;
   std::vector<SkinSegment> segments_;
   double every_;
-  std::ofstream csv_;
-  std::ofstream check_csv_;
+  CsvHistory csv_;
+  std::optional<CsvHistory> check_csv_;
   int check_compartment_ = -1;
   bool recording_ = false;
   std::string phase_;
@@ -72,13 +105,16 @@ class CentreOfGravitySampler final : public Analyzer {
                          const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
   void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  std::string checkpoint_key() const override { return "cog"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
 
  private:
   const TankGeometry& geometry_;
   double rho0_;
   double every_;
   std::vector<double> areas_;
-  std::ofstream cog_csv_, compartments_csv_;
+  CsvHistory cog_csv_, compartments_csv_;
   bool recording_ = false;
   double next_ = 0.0;
 };
@@ -90,11 +126,14 @@ class SurgeFrontTracker final : public Analyzer {
   SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
   void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  std::string checkpoint_key() const override { return "front"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
 
  private:
   double dx_;
   double every_;
-  std::ofstream csv_;
+  CsvHistory csv_;
   bool recording_ = false;
   double next_ = 0.0;
 };
@@ -106,11 +145,14 @@ class EnergyTracker final : public Analyzer {
   void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
   void after_step(const SimulationState<2>& state, const Point2& body_force) override;
   void summarise(Json& summary) const override;
+  std::string checkpoint_key() const override { return "energy"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
 
  private:
   Point2 gravity_;
   double every_;
-  std::ofstream csv_;
+  CsvHistory csv_;
   std::string phase_;
   double next_ = 0.0;
   double max_kinetic_ = 0.0, last_kinetic_ = 0.0;
@@ -136,6 +178,9 @@ class PressureProfile final : public Analyzer {
   void after_step(const SimulationState<2>&, const Point2&) override {}
   void end_phase(const SimulationState<2>& state) override;
   void summarise(Json& summary) const override;
+  std::string checkpoint_key() const override { return "profile"; }
+  Json save_state() const override { return {{"worst_deviation", worst_deviation_}}; }
+  void restore_state(const Json& saved) override { worst_deviation_ = saved.at("worst_deviation").get<double>(); }
 
  private:
   const TankGeometry& geometry_;

@@ -35,6 +35,8 @@ struct OutputSpec {
   double energy_every = 0.0;
   int profile_bins = 0;           // hydrostatic pressure profile at the end; 0: not written
   std::string analytic_compartment;  // e.g. "C01": full-compartment check; empty: none
+  bool checkpoints = true;           // phase-end and on-interrupt checkpoints (run command)
+  double checkpoint_every = 0.0;     // simulated seconds between periodic checkpoints; 0: none
 };
 
 struct CaseSpec {

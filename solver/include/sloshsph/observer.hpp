@@ -25,6 +25,7 @@ class PeriodicTrigger {
     while (next_time() <= time + tolerance()) ++fired_;
   }
   double period() const { return period_; }
+  double start() const { return start_; }
   double next_time() const { return start_ + static_cast<double>(fired_) * period_; }
   long long fired() const { return fired_; }
   void restore(double start, long long fired) { start_ = start, fired_ = fired; }

@@ -3,13 +3,17 @@
 // integrator and calling analyzers every step and observers on their triggers.
 #include "sloshsph/analysis.hpp"
 #include "sloshsph/case.hpp"
+#include "sloshsph/checkpoint.hpp"
 #include "sloshsph/integrator.hpp"
 #include "sloshsph/observer.hpp"
 #include "sloshsph/state.hpp"
 
 #include <atomic>
+#include <chrono>
+#include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace sloshsph {
@@ -26,9 +30,13 @@ struct ProgressInfo {
 };
 using ProgressCallback = std::function<void(const ProgressInfo&)>;
 
-struct PhaseReport {
-  std::string name;
-  std::vector<double> fill_fractions;  // per compartment at the end of the phase
+// Where and how often a run writes checkpoints. At the end of every phase it writes
+// checkpoint.h5, and also settled.h5 after a phase named "settle" and final.h5 after the last;
+// every `every` seconds of simulated time (0: never) and when stopped by the stop flag it
+// writes checkpoint.h5.
+struct CheckpointPlan {
+  std::filesystem::path directory;  // empty: no checkpoints
+  double every = 0.0;
 };
 
 class TankRun {
@@ -50,6 +58,17 @@ class TankRun {
   // Runs the remaining phases (or up to max_steps steps); returns true if all phases finished.
   bool run(const ProgressCallback& progress = {}, std::uint64_t max_steps = 0);
 
+  void set_checkpoint_plan(CheckpointPlan plan) { checkpoint_plan_ = std::move(plan); }
+  // Everything needed to continue this run, as write_checkpoint() stores it.
+  RunSnapshot snapshot() const;
+  void save_checkpoint(const std::filesystem::path& file) const { write_checkpoint(file, snapshot()); }
+  // Continues from a checkpoint instead of the initial fill. Attach analyzers and observers
+  // first: their saved state is applied to those attached now. Throws CheckpointError listing
+  // every way in which the checkpoint's case is incompatible with this one.
+  void restore(const RunSnapshot& snapshot);
+  // The checkpoint file last written by run() (empty if none yet).
+  const std::filesystem::path& last_checkpoint() const { return last_checkpoint_; }
+
   FrameState frame_state() const;
   // steps, wall time, particle-steps per second, compression, per-phase reports, analyzers.
   Json summary() const;
@@ -61,6 +80,8 @@ class TankRun {
   void begin_phase();
   void end_phase();
   void notify_observers(bool force);
+  void checkpoint_to(const std::string& file_name);
+  void checkpoint_phase_end(const std::string& finished_phase);
 
   CaseSpec spec_;
   SimulationState<2> state_;
@@ -77,6 +98,10 @@ class TankRun {
   double wall_seconds_ = 0.0;
   std::uint64_t steps_run_ = 0;
   bool observers_begun_ = false;
+  CheckpointPlan checkpoint_plan_;
+  double next_checkpoint_time_ = 0.0;
+  std::filesystem::path last_checkpoint_;
+  std::optional<std::chrono::steady_clock::time_point> run_started_;  // set while run() runs
 };
 
 // The analyzers the case's "output" section asks for, writing into directory.

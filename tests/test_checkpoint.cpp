@@ -1,0 +1,310 @@
+// Checkpoints: restart bit-identity, rejection of damaged files, refusal of other cases.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "sloshsph/checkpoint.hpp"
+#include "test_support.hpp"
+
+namespace sloshsph {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::load_case;
+using testing::parse;
+using testing::scratch_dir;
+
+// The reduced wing tank: 1.5 k fluid particles, a short settle and a short gust.
+const std::vector<std::string> kSmallWingTank = {"resolution.dx=0.03", "phases.0.duration=0.1",
+                                                 "phases.1.duration=0.2"};
+
+std::string file_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void expect_identical_sets(const ParticleSet<2>& a, const ParticleSet<2>& b, const char* which) {
+  ASSERT_EQ(a.size(), b.size()) << which;
+  // Whole-array equality is exact (operator== on doubles, not a tolerance).
+  EXPECT_TRUE(a.position == b.position) << which;
+  EXPECT_TRUE(a.velocity == b.velocity) << which;
+  EXPECT_TRUE(a.density == b.density) << which;
+  EXPECT_TRUE(a.pressure == b.pressure) << which;
+  EXPECT_TRUE(a.mass == b.mass) << which;
+  EXPECT_TRUE(a.kind == b.kind) << which;
+  EXPECT_TRUE(a.origin == b.origin) << which;
+  EXPECT_TRUE(a.segment == b.segment) << which;
+  EXPECT_TRUE(a.id == b.id) << which;
+  EXPECT_TRUE(a.acceleration == b.acceleration) << which;
+  EXPECT_TRUE(a.density_rate == b.density_rate) << which;
+  EXPECT_TRUE(a.wall_force == b.wall_force) << which;
+  EXPECT_TRUE(a.normal == b.normal) << which;
+}
+
+void expect_identical_states(const SimulationState<2>& a, const SimulationState<2>& b) {
+  EXPECT_EQ(a.time, b.time);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_EQ(a.dt, b.dt);
+  EXPECT_EQ(a.max_compression, b.max_compression);
+  EXPECT_EQ(a.min_dt, b.min_dt);
+  EXPECT_EQ(a.max_speed, b.max_speed);
+  expect_identical_sets(a.fluid, b.fluid, "fluid");
+  expect_identical_sets(a.walls, b.walls, "walls");
+}
+
+TEST(Checkpoint, DamBreakContinuedFromACheckpointIsBitIdentical) {
+  const CaseSpec spec = parse(load_case("cases/dam_break.json"));
+  const std::uint64_t half = 150;  // crosses several reorders (every 20 steps)
+
+  // Runs are scoped: their CSV streams flush when they close.
+  const auto straight_dir = scratch_dir("ckpt_straight");
+  SimulationState<2> straight;
+  Json straight_summary;
+  {
+    TankRun run(spec);
+    attach_case_analyzers(run, straight_dir);
+    run.run({}, 2 * half);
+    straight = run.state();
+    straight_summary = run.summary();
+  }
+
+  const auto split_dir = scratch_dir("ckpt_split");
+  const fs::path file = split_dir / "checkpoint.h5";
+  {
+    TankRun first(spec);
+    attach_case_analyzers(first, split_dir);
+    first.run({}, half);
+    first.save_checkpoint(file);
+    // The interrupted run went on a little and wrote rows that the restart must not repeat.
+    first.run({}, 37);
+  }
+  {
+    TankRun second(spec);
+    attach_case_analyzers(second, split_dir);
+    second.restore(read_checkpoint(file));
+    EXPECT_EQ(second.state().step, half);
+    second.run({}, half);
+    expect_identical_states(straight, second.state());
+    EXPECT_EQ(straight_summary["energy"], second.summary()["energy"]);
+  }
+  for (const char* csv : {"front.csv", "energy.csv"}) {
+    EXPECT_EQ(file_text(straight_dir / csv), file_text(split_dir / csv)) << csv;
+  }
+}
+
+TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
+  const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
+  const auto straight_dir = scratch_dir("ckpt_wing_straight");
+  SimulationState<2> straight;
+  Json straight_summary;
+  {
+    TankRun run(spec);
+    attach_case_analyzers(run, straight_dir);
+    ASSERT_TRUE(run.run());
+    straight = run.state();
+    straight_summary = run.summary();
+  }
+
+  // Interrupted part-way through the gust, inside a pressure-sampling window.
+  const auto split_dir = scratch_dir("ckpt_wing_split");
+  {
+    TankRun first(spec);
+    attach_case_analyzers(first, split_dir);
+    first.set_checkpoint_plan({split_dir, 0.0});
+    const std::uint64_t steps = 1000 + 7;
+    first.run({}, steps);
+    ASSERT_EQ(first.current_phase(), 1u) << "the checkpoint should fall in the gust";
+    first.save_checkpoint(split_dir / "checkpoint.h5");
+  }
+  ASSERT_TRUE(fs::exists(split_dir / "settled.h5"));
+  {
+    TankRun second(spec);
+    attach_case_analyzers(second, split_dir);
+    second.restore(read_checkpoint(split_dir / "checkpoint.h5"));
+    ASSERT_TRUE(second.run());
+    expect_identical_states(straight, second.state());
+    EXPECT_EQ(straight_summary["peak_skin_pressure"], second.summary()["peak_skin_pressure"]);
+    EXPECT_EQ(straight_summary["phases"], second.summary()["phases"]);
+  }
+  EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(split_dir / "pressures.csv"));
+  EXPECT_EQ(file_text(straight_dir / "cog.csv"), file_text(split_dir / "cog.csv"));
+  // The gust from settled.h5 into a fresh folder: the same gust, the same pressures.
+  const auto gust_dir = scratch_dir("ckpt_wing_gust");
+  {
+    TankRun gust(spec);
+    attach_case_analyzers(gust, gust_dir);
+    gust.restore(read_checkpoint(split_dir / "settled.h5"));
+    EXPECT_EQ(gust.current_phase(), 1u);
+    ASSERT_TRUE(gust.run());
+    expect_identical_states(straight, gust.state());
+  }
+  EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(gust_dir / "pressures.csv"));
+}
+
+TEST(Checkpoint, RunWritesPhaseEndAndPeriodicCheckpointsAtomically) {
+  const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
+  const auto dir = scratch_dir("ckpt_plan");
+  TankRun run(spec);
+  run.set_checkpoint_plan({dir, 0.05});
+  ASSERT_TRUE(run.run());
+  for (const char* name : {"checkpoint.h5", "settled.h5", "final.h5"})
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  }
+  const RunSnapshot settled = read_checkpoint(dir / "settled.h5");
+  EXPECT_EQ(settled.phase_index, 1u);
+  EXPECT_FALSE(settled.phase_started);
+  EXPECT_EQ(settled.state.time, 0.0);
+  ASSERT_EQ(settled.reports.size(), 1u);
+  EXPECT_EQ(settled.reports[0].name, "settle");
+  const RunSnapshot final_state = read_checkpoint(dir / "final.h5");
+  EXPECT_EQ(final_state.phase_index, 2u);
+  EXPECT_EQ(final_state.state.step, run.state().step);
+  EXPECT_EQ(final_state.resolved_case, spec.resolved);
+}
+
+class DamagedCheckpoint : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = scratch_dir("ckpt_damaged");
+    const CaseSpec spec = parse(load_case("cases/dam_break.json"));
+    TankRun run(spec);
+    run.run({}, 5);
+    original_ = run.snapshot();
+    file_ = dir_ / "good.h5";
+    write_checkpoint(file_, original_);
+    bytes_ = file_text(file_);
+  }
+  fs::path damaged(const std::string& contents) const {
+    const fs::path f = dir_ / "damaged.h5";
+    std::ofstream(f, std::ios::binary | std::ios::trunc) << contents;
+    return f;
+  }
+  static void expect_same(const RunSnapshot& a, const RunSnapshot& b) {
+    expect_identical_states(a.state, b.state);
+    EXPECT_EQ(a.resolved_case, b.resolved_case);
+    EXPECT_EQ(a.analyzers, b.analyzers);
+    EXPECT_EQ(a.phase_index, b.phase_index);
+    EXPECT_EQ(a.phase_started, b.phase_started);
+  }
+
+  fs::path dir_, file_;
+  RunSnapshot original_;
+  std::string bytes_;
+};
+
+TEST_F(DamagedCheckpoint, RoundTripRestoresEverything) {
+  expect_same(original_, read_checkpoint(file_));
+}
+
+TEST_F(DamagedCheckpoint, TruncatedFilesAreRejected) {
+  for (const double fraction : {0.0, 0.1, 0.5, 0.9, 0.999}) {
+    const auto keep = static_cast<std::size_t>(fraction * static_cast<double>(bytes_.size()));
+    try {
+      read_checkpoint(damaged(bytes_.substr(0, keep)));
+      ADD_FAILURE() << "a file cut to " << keep << " of " << bytes_.size() << " bytes was accepted";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find("damaged.h5"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(DamagedCheckpoint, FlippedBytesAreRejectedOrHarmless) {
+  // A flipped byte in unused space is harmless; anywhere else it must be caught, never read
+  // silently as a different state.
+  int rejected = 0;
+  const std::size_t probes = 150;
+  for (std::size_t k = 0; k < probes; ++k) {
+    std::string bytes = bytes_;
+    const std::size_t at = k * (bytes.size() - 1) / (probes - 1);
+    bytes[at] = static_cast<char>(bytes[at] ^ 0x5a);
+    try {
+      const RunSnapshot read = read_checkpoint(damaged(bytes));
+      SCOPED_TRACE("flipped byte " + std::to_string(at));
+      expect_same(original_, read);
+    } catch (const CheckpointError&) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 0);
+
+  // A flip inside the fluid positions specifically.
+  const auto* first = reinterpret_cast<const char*>(original_.state.fluid.position.data()->data());
+  const std::size_t at = bytes_.find(std::string(first, 4 * sizeof(double)));
+  ASSERT_NE(at, std::string::npos);
+  std::string bytes = bytes_;
+  bytes[at + 20] = static_cast<char>(bytes[at + 20] ^ 0x01);
+  try {
+    read_checkpoint(damaged(bytes));
+    FAIL() << "a flipped bit in /fluid/position was accepted";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupted"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(DamagedCheckpoint, OtherVersionsAndOtherFilesAreRejected) {
+  RunSnapshot future = original_;
+  future.format_version = kCheckpointFormatVersion + 98;
+  write_checkpoint(dir_ / "future.h5", future);
+  try {
+    read_checkpoint(dir_ / "future.h5");
+    FAIL() << "a checkpoint of another format version was accepted";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("format version " + std::to_string(future.format_version)),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(read_checkpoint(damaged("{\"not\": \"hdf5\"}\n")), CheckpointError);
+  EXPECT_THROW(read_checkpoint(dir_ / "missing.h5"), CheckpointError);
+}
+
+std::string refusal(const CaseSpec& spec, const RunSnapshot& snapshot) {
+  TankRun run(spec);
+  try {
+    run.restore(snapshot);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(Checkpoint, IncompatibleCasesAreRefusedNamingWhatDiffers) {
+  const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
+  const auto dir = scratch_dir("ckpt_incompatible");
+  RunSnapshot settled, mid_gust;
+  {
+    TankRun run(spec);
+    run.set_checkpoint_plan({dir, 0.0});
+    run.run({}, 800);
+    ASSERT_EQ(run.current_phase(), 1u);
+    mid_gust = run.snapshot();
+    settled = read_checkpoint(dir / "settled.h5");
+  }
+  auto with = [&](std::vector<std::string> extra) {
+    auto overrides = kSmallWingTank;
+    overrides.insert(overrides.end(), extra.begin(), extra.end());
+    return parse(load_case("cases/wingtank_30.json", overrides));
+  };
+  const std::string fill = refusal(with({"fill.fraction=0.4"}), settled);
+  EXPECT_NE(fill.find("/fill/fraction: checkpoint 0.3, case 0.4"), std::string::npos) << fill;
+  EXPECT_NE(fill.find("fluid particles"), std::string::npos) << fill;
+  const std::string spacing = refusal(with({"resolution.dx=0.031"}), settled);
+  EXPECT_NE(spacing.find("/resolution/dx"), std::string::npos) << spacing;
+  const std::string fluid = refusal(with({"fluid.density=800"}), settled);
+  EXPECT_NE(fluid.find("/fluid/density"), std::string::npos) << fluid;
+  const std::string geometry = refusal(with({"geometry.length=8.0"}), settled);
+  EXPECT_NE(geometry.find("/geometry/length"), std::string::npos) << geometry;
+
+  // Another gust on the settled fill is the point of settled.h5...
+  const CaseSpec stronger = with({"phases.1.tank_acceleration.normal.amplitude_g=-3.0"});
+  EXPECT_EQ(refusal(stronger, settled), "");
+  // ...but a gust in progress continues only under its own motion.
+  const std::string gust = refusal(stronger, mid_gust);
+  EXPECT_NE(gust.find("/phases/1/tank_acceleration/normal/amplitude_g"), std::string::npos) << gust;
+}
+
+}  // namespace
+}  // namespace sloshsph
