@@ -1,4 +1,5 @@
 add_executable(sloshsph main.cpp run_command.cpp bench_command.cpp progress.cpp)
+target_sources(sloshsph PRIVATE signals.cpp sweep_command.cpp)
 target_link_libraries(sloshsph PRIVATE sloshsph_solver sloshsph_warnings sloshsph_optimisation)
 if(TARGET sloshsph_viz)
   target_link_libraries(sloshsph PRIVATE sloshsph_viz)

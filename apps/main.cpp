@@ -15,12 +15,18 @@ usage:
       Run a case. Outputs (resolved.json, summary.json, CSV histories and whatever the
       case's "output" section asks for) go to DIR (default: runs/<case name>).
       --set overrides any case key, e.g. --set resolution.dx=0.01 --set phases.1.duration=2
+      --from FILE.h5 continues from a checkpoint (checkpoint.h5, or settled.h5 to shake a
+      settled fill with other gust parameters); see solver/CHECKPOINT.md
+  sloshsph sweep CASE.json --fill 0.2:0.9:0.1|0.3,0.5 [--out DIR] [--jobs N] [--threads N] [--set ...]
+      Run the case once per fill level (DIR/fill_0.30/ ...), N at a time; sweep.csv and
+      sweep.md give the peak skin pressures and the worst case. Rerun to resume.
   sloshsph bench [CASE.json] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
       Time N steps (default 100, after 200 settling steps) of a case (default
       cases/wingtank_80.json) with no output, on each thread count; print rates and peak memory.
   sloshsph --help
 
-exit codes: 0 done, 1 runtime error, 2 invalid case or arguments, 3 blow-up (run stopped)
+exit codes: 0 done, 1 runtime error, 2 invalid case, arguments or checkpoint, 3 blow-up (run
+  stopped), 130/143 stopped by SIGINT/SIGTERM after writing a checkpoint
 )";
 
 }  // namespace
@@ -38,3 +44,4 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "error: unknown command \"%s\" (see sloshsph --help)\n", command.c_str());
   return 2;
 }
+  if (command == "sweep") return sloshsph::app::sweep_command(args);

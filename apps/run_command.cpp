@@ -1,7 +1,9 @@
 // `sloshsph run`: validate the case, build the run, attach what the case asks for, run it.
 #include "commands.hpp"
 #include "progress.hpp"
+#include "signals.hpp"
 #include "sloshsph/case.hpp"
+#include "sloshsph/checkpoint.hpp"
 #include "sloshsph/guard.hpp"
 #include "sloshsph/run.hpp"
 
@@ -23,6 +25,7 @@ namespace {
 struct RunArguments {
   std::string case_file;
   std::optional<std::filesystem::path> out;
+  std::optional<std::filesystem::path> from;  // checkpoint to continue from
   std::vector<std::string> overrides;
   int threads = 0;
 };
@@ -37,6 +40,8 @@ RunArguments parse_arguments(const std::vector<std::string>& args) {
     };
     if (arg == "--out") {
       a.out = value();
+    } else if (arg == "--from") {
+      a.from = value();
     } else if (arg == "--set") {
       a.overrides.push_back(value());
     } else if (arg == "--threads") {
@@ -97,6 +102,15 @@ void print_summary(const TankRun& run, const Json& summary) {
 }
 
 }  // namespace
+// The command line that continues an interrupted run from its checkpoint.
+std::string continue_command(const RunArguments& a, const std::filesystem::path& out,
+                             const std::filesystem::path& checkpoint) {
+  std::string line = "sloshsph run " + a.case_file + " --out " + out.string();
+  for (const auto& o : a.overrides) line += " --set " + o;
+  if (a.threads > 0) line += " --threads " + std::to_string(a.threads);
+  return line + " --from " + checkpoint.string();
+}
+
 
 int run_command(const std::vector<std::string>& args) {
   RunArguments arguments;
@@ -142,9 +156,24 @@ int run_command(const std::vector<std::string>& args) {
     for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
 #endif
     ProgressPrinter printer(spec.output.log_interval);
+    if (arguments.from) {
+      try {
+        run.restore(read_checkpoint(*arguments.from));
+      } catch (const CheckpointError& e) {
+        std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
+        return 2;
+      }
+      std::fprintf(stderr, "sloshsph: continuing from %s: step %llu, phase %s, t = %.6g s\n",
+                   arguments.from->string().c_str(), static_cast<unsigned long long>(run.state().step),
+                   run.current_phase() < spec.phases.size() ? spec.phases[run.current_phase()].name.c_str() : "end",
+                   run.state().time);
+    }
+    if (spec.output.checkpoints) run.set_checkpoint_plan({out, spec.output.checkpoint_every});
+    run.set_stop_flag(&install_stop_signal_handlers());
     int status = 0;
     try {
-      run.run([&](const ProgressInfo& info) { printer(info); });
+    bool finished = false;
+      finished = run.run([&](const ProgressInfo& info) { printer(info); });
     } catch (const BlowUp& e) {
       printer.finish();
       std::fprintf(stderr, "error: %s\n", e.what());
@@ -152,7 +181,10 @@ int run_command(const std::vector<std::string>& args) {
     }
     printer.finish();
     Json summary = run.summary();
-    summary["status"] = status == 0 ? "finished" : "blow-up";
+    const int signal = received_stop_signal();
+    const bool interrupted = status == 0 && !finished && signal != 0;
+    if (interrupted) status = exit_status_for_signal(signal);
+    summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
     write_json(out / "summary.json", summary);
     print_summary(run, summary);
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -161,6 +193,18 @@ int run_command(const std::vector<std::string>& args) {
 #endif
     std::printf("  outputs in %s\n", out.string().c_str());
     return status;
+    if (interrupted) {
+      const auto& checkpoint = run.last_checkpoint();
+      if (checkpoint.empty()) {
+        std::fprintf(stderr, "sloshsph: interrupted by signal %d; checkpoints are off (output.checkpoint.enabled)\n",
+                     signal);
+      } else {
+        std::fprintf(stderr, "sloshsph: interrupted by signal %d at step %llu; checkpoint written to %s\n"
+                     "continue with:\n  %s\n",
+                     signal, static_cast<unsigned long long>(run.state().step), checkpoint.string().c_str(),
+                     continue_command(arguments, out, checkpoint).c_str());
+      }
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -1,0 +1,394 @@
+// `sloshsph sweep`: one `sloshsph run` per fill level (settle, then gust), each in its own
+// folder, several at once if asked; then the peak skin pressures of all levels in sweep.csv and
+// the worst case in sweep.md. Levels whose summary says finished are skipped and levels with a
+// checkpoint continue from it, so running the same command again resumes an interrupted sweep.
+#include "commands.hpp"
+#include "signals.hpp"
+#include "sloshsph/case.hpp"
+
+#ifdef SLOSHSPH_HAVE_VIZ
+#include "sloshsph/viz/output_plan.hpp"
+#endif
+
+#include <fcntl.h>
+#include <omp.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+namespace sloshsph::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SweepArguments {
+  std::string case_file;
+  std::string fill_list;
+  std::optional<fs::path> out;
+  std::vector<std::string> overrides;
+  int jobs = 1;
+  int threads = 0;  // per job; 0: the cores shared out between the jobs
+};
+
+SweepArguments parse_arguments(const std::vector<std::string>& args) {
+  SweepArguments a;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
+      return args[++i];
+    };
+    if (arg == "--fill") {
+      a.fill_list = value();
+    } else if (arg == "--out") {
+      a.out = value();
+    } else if (arg == "--set") {
+      a.overrides.push_back(value());
+    } else if (arg == "--jobs") {
+      a.jobs = std::stoi(value());
+      if (a.jobs < 1) throw ConfigError(arg, "expects at least 1");
+    } else if (arg == "--threads") {
+      a.threads = std::stoi(value());
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw ConfigError(arg, "unknown option (see sloshsph --help)");
+    } else if (a.case_file.empty()) {
+      a.case_file = arg;
+    } else {
+      throw ConfigError(arg, "only one case file expected");
+    }
+  }
+  if (a.case_file.empty() || a.fill_list.empty()) {
+    throw ConfigError(
+        "sweep",
+        "expects a case file and fill levels: sloshsph sweep CASE.json --fill 0.2:0.9:0.1");
+  }
+  return a;
+}
+
+double parse_fraction(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(value > 0.0 && value <= 1.0)) {
+    throw ConfigError("--fill", "\"" + text + "\" is not a fill fraction in (0, 1]");
+  }
+  return value;
+}
+
+// "start:stop:step" (stop included when the steps reach it) or "a,b,c".
+std::vector<double> parse_fill_levels(const std::string& text) {
+  std::vector<double> levels;
+  if (text.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream s(text);
+    for (std::string part; std::getline(s, part, ':');) parts.push_back(part);
+    if (parts.size() != 3)
+      throw ConfigError("--fill", "expected start:stop:step, got \"" + text + "\"");
+    const double start = parse_fraction(parts[0]), stop = parse_fraction(parts[1]);
+    const double step = std::stod(parts[2]);
+    if (!(step > 0.0) || stop < start)
+      throw ConfigError("--fill", "expected start <= stop and step > 0 in \"" + text + "\"");
+    const auto count = static_cast<long>(std::floor((stop - start) / step + 1e-9)) + 1;
+    // Levels from the index, not by repeated addition: 0.1 + 0.1 + 0.1 is not 0.3.
+    for (long k = 0; k < count; ++k)
+      levels.push_back(std::round((start + static_cast<double>(k) * step) * 1e9) / 1e9);
+  } else {
+    std::stringstream s(text);
+    for (std::string part; std::getline(s, part, ',');) levels.push_back(parse_fraction(part));
+  }
+  if (levels.empty()) throw ConfigError("--fill", "no fill levels in \"" + text + "\"");
+  std::sort(levels.begin(), levels.end());
+  levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
+  return levels;
+}
+
+// Two decimals unless the levels need more to be told apart ("0.30", "0.325").
+std::string format_fill(double fill, const std::vector<double>& all) {
+  int decimals = 2;
+  for (const double f : all) {
+    while (decimals < 9 &&
+           std::abs(std::round(f * std::pow(10.0, decimals)) / std::pow(10.0, decimals) - f) >
+               1e-9) {
+      ++decimals;
+    }
+  }
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", decimals, fill);
+  return text;
+}
+
+struct Level {
+  double fill = 0.0;
+  std::string label;  // "0.30"
+  fs::path directory;
+  std::string state =
+      "pending";  // pending, skipped (already finished), finished, failed, interrupted
+  int exit_status = 0;
+  std::optional<Json> summary;
+};
+
+std::optional<Json> read_summary(const fs::path& directory) {
+  std::ifstream in(directory / "summary.json");
+  if (!in) return std::nullopt;
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception&) {
+    return std::nullopt;  // a summary cut short by a crash: run the level again
+  }
+}
+
+bool finished(const std::optional<Json>& summary) {
+  return summary && summary->value("status", std::string()) == "finished";
+}
+
+std::string self_executable() {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  return error ? std::string("sloshsph") : self.string();
+}
+
+// Starts `sloshsph run` for a level with its output going to the level's run.log.
+pid_t start_level(const SweepArguments& a, const Level& level, int threads) {
+  fs::create_directories(level.directory);
+  std::vector<std::string> args = {"sloshsph", "run", a.case_file, "--out",
+                                   level.directory.string()};
+  for (const auto& o : a.overrides) args.insert(args.end(), {"--set", o});
+  args.insert(args.end(),
+              {"--set", "fill.fraction=" + level.label, "--threads", std::to_string(threads)});
+  const fs::path checkpoint = level.directory / "checkpoint.h5";
+  if (fs::exists(checkpoint)) args.insert(args.end(), {"--from", checkpoint.string()});
+  const std::string executable = self_executable();
+  const std::string log = (level.directory / "run.log").string();
+
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("cannot start a process for fill " + level.label);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      ::close(fd);
+    }
+    execv(executable.c_str(), argv.data());
+    std::perror("sloshsph sweep: exec");
+    _exit(127);
+  }
+  return pid;
+}
+
+struct SweepRow {
+  std::string fill, compartment, skin;
+  double peak = 0.0, time = 0.0, fill_at_gust_start = std::nan("");
+};
+
+std::vector<SweepRow> rows_of(const Level& level) {
+  std::vector<SweepRow> rows;
+  if (!level.summary || !level.summary->contains("peak_skin_pressure")) return rows;
+  const Json& s = *level.summary;
+  Json fill_at_start = Json::object();
+  if (s.contains("phases") && !s["phases"].empty())
+    fill_at_start = s["phases"][0].value("fill_fraction_at_end", Json::object());
+  for (const auto& [name, peak] : s["peak_skin_pressure"].items()) {
+    SweepRow row;
+    row.fill = level.label;
+    const auto split = name.rfind('_');
+    row.compartment = split == std::string::npos ? name : name.substr(0, split);
+    row.skin = split == std::string::npos ? "" : name.substr(split + 1);
+    row.peak = peak.value("peak_pressure_pa", 0.0);
+    row.time = peak.value("time_s", 0.0);
+    if (fill_at_start.contains(row.compartment))
+      row.fill_at_gust_start = fill_at_start[row.compartment].get<double>();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void write_outputs(const fs::path& out, const std::string& case_file,
+                   const std::vector<Level>& levels) {
+  std::vector<SweepRow> rows;
+  for (const auto& level : levels) {
+    if (level.state != "finished" && level.state != "skipped") continue;
+    for (auto& row : rows_of(level)) rows.push_back(row);
+  }
+  {
+    std::ofstream csv(out / "sweep.csv");
+    csv.precision(9);
+    csv << "fill,compartment,skin,peak_pressure_pa,time_s,compartment_fill_at_gust_start\n";
+    for (const auto& r : rows) {
+      csv << r.fill << ',' << r.compartment << ',' << r.skin << ',' << r.peak << ',' << r.time
+          << ',' << r.fill_at_gust_start << '\n';
+    }
+  }
+  const SweepRow* worst = nullptr;
+  for (const auto& r : rows) {
+    if (!worst || std::abs(r.peak) > std::abs(worst->peak)) worst = &r;
+  }
+  std::ofstream md(out / "sweep.md");
+  md << "# Fill-level sweep of " << case_file << "\n\n";
+  if (worst) {
+    std::printf("worst case: fill %s, compartment %s, skin %s: peak %.1f Pa at t = %.3f s\n",
+                worst->fill.c_str(), worst->compartment.c_str(), worst->skin.c_str(), worst->peak,
+                worst->time);
+    md << "**Worst case:** fill " << worst->fill << ", compartment " << worst->compartment
+       << ", skin " << worst->skin << ": peak skin pressure " << worst->peak
+       << " Pa at t = " << worst->time << " s (largest |peak|).\n\n";
+  } else {
+    std::printf("no finished level has skin pressures\n");
+    md << "No finished level has skin pressures.\n\n";
+  }
+  md << "| fill | status | folder |\n|---|---|---|\n";
+  for (const auto& level : levels) {
+    md << "| " << level.label << " | " << level.state << " | "
+       << level.directory.filename().string() << " |\n";
+  }
+  // Largest |peak| over both skins per compartment and fill: the data of a peak-vs-fill plot.
+  std::map<std::string, std::map<std::string, double>> by_compartment;
+  for (const auto& r : rows) {
+    double& cell = by_compartment[r.compartment][r.fill];
+    if (std::abs(r.peak) > std::abs(cell)) cell = r.peak;
+  }
+  if (!by_compartment.empty()) {
+    md << "\nLargest |peak skin pressure| (Pa, signed) per compartment:\n\n| compartment |";
+    for (const auto& level : levels) md << ' ' << level.label << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < levels.size(); ++i) md << "---|";
+    md << '\n';
+    for (const auto& [compartment, fills] : by_compartment) {
+      md << "| " << compartment << " |";
+      for (const auto& level : levels) {
+        const auto it = fills.find(level.label);
+        char cell[32] = "";
+        if (it != fills.end()) std::snprintf(cell, sizeof cell, "%.0f", it->second);
+        md << ' ' << cell << " |";
+      }
+      md << '\n';
+    }
+  }
+}
+
+}  // namespace
+
+int sweep_command(const std::vector<std::string>& args) {
+  SweepArguments arguments;
+  std::vector<Level> levels;
+  fs::path out;
+  try {
+    arguments = parse_arguments(args);
+    const std::vector<double> fills = parse_fill_levels(arguments.fill_list);
+    // Validate the case once up front (with the first level) rather than once per process.
+    Json document = load_json_file(arguments.case_file);
+    for (const auto& o : arguments.overrides) apply_override(document, o);
+    apply_override(document, "fill.fraction=" + format_fill(fills.front(), fills));
+    OutputSectionHook hook;
+#ifdef SLOSHSPH_HAVE_VIZ
+    hook = [](ConfigNode& output) { viz::OutputPlan::parse(output); };
+#endif
+    const CaseSpec spec = parse_case(document, fs::path(arguments.case_file).parent_path(), hook);
+    out = arguments.out ? *arguments.out : fs::path("runs") / (spec.name + "_sweep");
+    for (const double f : fills) {
+      Level level;
+      level.fill = f;
+      level.label = format_fill(f, fills);
+      level.directory = out / ("fill_" + level.label);
+      levels.push_back(level);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+
+  fs::create_directories(out);
+  const int jobs = std::min<int>(arguments.jobs, static_cast<int>(levels.size()));
+  const int threads = arguments.threads > 0 ? arguments.threads
+                                            : std::max(1, omp_get_num_procs() / std::max(1, jobs));
+  std::printf("sweep of %s over %zu fill levels -> %s (%d at a time, %d threads each)\n",
+              arguments.case_file.c_str(), levels.size(), out.string().c_str(), jobs, threads);
+  const std::atomic<bool>& stop = install_stop_signal_handlers();
+
+  std::map<pid_t, std::size_t> running;
+  std::size_t next = 0;
+  bool forwarded = false;
+  auto launch_more = [&]() {
+    while (!stop.load() && static_cast<int>(running.size()) < jobs && next < levels.size()) {
+      Level& level = levels[next++];
+      level.summary = read_summary(level.directory);
+      if (finished(level.summary)) {
+        level.state = "skipped";
+        std::printf("  fill %s: already finished\n", level.label.c_str());
+        continue;
+      }
+      const bool resuming = fs::exists(level.directory / "checkpoint.h5");
+      running[start_level(arguments, level, threads)] =
+          static_cast<std::size_t>(&level - levels.data());
+      std::printf("  fill %s: %s (log in %s)\n", level.label.c_str(),
+                  resuming ? "continuing from checkpoint.h5" : "started",
+                  (level.directory / "run.log").string().c_str());
+      std::fflush(stdout);
+    }
+  };
+  launch_more();
+  while (!running.empty()) {
+    if (stop.load() && !forwarded) {
+      // Each run checkpoints and exits on the signal; a terminal's Ctrl-C reaches them anyway.
+      for (const auto& [pid, index] : running) kill(pid, received_stop_signal());
+      forwarded = true;
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    Level& level = levels[it->second];
+    running.erase(it);
+    level.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    level.summary = read_summary(level.directory);
+    level.state = level.exit_status == 0 && finished(level.summary)      ? "finished"
+                  : level.exit_status == 130 || level.exit_status == 143 ? "interrupted"
+                                                                         : "failed";
+    std::printf("  fill %s: %s (exit %d)\n", level.label.c_str(), level.state.c_str(),
+                level.exit_status);
+    std::fflush(stdout);
+    launch_more();
+  }
+
+  write_outputs(out, arguments.case_file, levels);
+  std::printf("sweep outputs: %s, %s\n", (out / "sweep.csv").string().c_str(),
+              (out / "sweep.md").string().c_str());
+  if (stop.load()) {
+    std::fprintf(stderr, "sweep interrupted; run the same command again to resume it\n");
+    return exit_status_for_signal(received_stop_signal());
+  }
+  int failed = 0;
+  for (const auto& level : levels) {
+    if (level.state == "failed") {
+      std::fprintf(stderr, "error: fill %s failed (exit %d), see %s\n", level.label.c_str(),
+                   level.exit_status, (level.directory / "run.log").string().c_str());
+      ++failed;
+    }
+  }
+  return failed ? 1 : 0;
+}
+
+}  // namespace sloshsph::app

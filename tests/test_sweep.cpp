@@ -1,0 +1,198 @@
+// The sloshsph binary end to end: fill-level sweeps, and runs stopped by SIGTERM and continued.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+const std::string kBinary = SLOSHSPH_BINARY;
+const std::string kWingTank = std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_30.json";
+
+fs::path scratch_dir(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / ("sloshsph_app_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string file_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Built by appending: GCC 12 warns falsely (-Wrestrict) about "'" + s + "'" here.
+std::string quote(const std::string& s) {
+  std::string quoted(1, '\'');
+  quoted.append(s).push_back('\'');
+  return quoted;
+}
+
+struct Result {
+  int status = -1;
+  std::string output;
+};
+
+// Runs the binary with its stdout and stderr captured.
+Result run_binary(const std::vector<std::string>& args, const fs::path& log) {
+  std::string command = quote(kBinary);
+  for (const auto& a : args) command.append(" ").append(quote(a));
+  command.append(" > ").append(quote(log.string())).append(" 2>&1");
+  const int raw = std::system(command.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, file_text(log)};
+}
+
+std::vector<std::vector<std::string>> read_rows(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+const std::vector<std::string> kTinyTank = {"--set", "resolution.dx=0.03",
+                                            "--set", "phases.0.duration=0.2",
+                                            "--set", "phases.1.duration=0.2"};
+
+TEST(Sweep, TwoFillLevelsGiveSweepCsvAndTheWorstCaseAndResume) {
+  const fs::path out = scratch_dir("sweep");
+  std::vector<std::string> args = {"sweep",  kWingTank, "--fill", "0.3,0.5",
+                                   "--jobs", "2",       "--out",  out.string()};
+  args.insert(args.end(), kTinyTank.begin(), kTinyTank.end());
+  const Result first = run_binary(args, out / "sweep.log");
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_NE(first.output.find("worst case: fill 0."), std::string::npos) << first.output;
+
+  const auto rows = read_rows(out / "sweep.csv");
+  ASSERT_EQ(rows.size(), 1u + 2u * 20u);  // header, 2 levels x 10 compartments x 2 skins
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"fill", "compartment", "skin", "peak_pressure_pa",
+                                               "time_s", "compartment_fill_at_gust_start"}));
+  double largest = 0.0;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    ASSERT_EQ(rows[r].size(), 6u) << r;
+    EXPECT_TRUE(rows[r][0] == "0.30" || rows[r][0] == "0.50") << rows[r][0];
+    EXPECT_EQ(rows[r][1].substr(0, 1), "C");
+    EXPECT_TRUE(rows[r][2] == "U" || rows[r][2] == "L") << rows[r][2];
+    largest = std::max(largest, std::abs(std::stod(rows[r][3])));
+    const double fill = std::stod(rows[r][5]);
+    EXPECT_GE(fill, 0.0);
+    EXPECT_LE(fill, 1.05);
+  }
+  EXPECT_GT(largest, 0.0);
+  const std::string md = file_text(out / "sweep.md");
+  EXPECT_NE(md.find("**Worst case:**"), std::string::npos) << md;
+  for (const char* level : {"fill_0.30", "fill_0.50"}) {
+    const Json summary = Json::parse(file_text(out / level / "summary.json"));
+    EXPECT_EQ(summary["status"], "finished") << level;
+    EXPECT_TRUE(fs::exists(out / level / "settled.h5")) << level;
+  }
+
+  // Resuming: a finished level is skipped, an unfinished one continues from its checkpoint.
+  fs::remove(out / "fill_0.50" / "summary.json");
+  const Result again = run_binary(args, out / "sweep_again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("fill 0.30: already finished"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("fill 0.50: continuing from checkpoint.h5"), std::string::npos)
+      << again.output;
+  EXPECT_EQ(read_rows(out / "sweep.csv"), rows);
+}
+
+TEST(Sweep, BadFillLevelsAreRejected) {
+  const fs::path out = scratch_dir("sweep_bad");
+  for (const char* fill : {"0.5:0.2:0.1", "1.5", "0.2:0.4:0", "abc"}) {
+    const Result r =
+        run_binary({"sweep", kWingTank, "--fill", fill, "--out", out.string()}, out / "log");
+    EXPECT_EQ(r.status, 2) << fill << ": " << r.output;
+    EXPECT_NE(r.output.find("--fill"), std::string::npos) << r.output;
+  }
+}
+
+TEST(RunCommand, SigtermWritesACheckpointAndTheContinuedRunMatchesAnUninterruptedOne) {
+  const fs::path straight = scratch_dir("run_straight");
+  const fs::path split = scratch_dir("run_split");
+  std::vector<std::string> common = {
+      "--set", "resolution.dx=0.03",    "--set", "phases.0.duration=0.1",
+      "--set", "phases.1.duration=0.3", "--set", "output.log_interval=0.05"};
+  std::vector<std::string> args = {"run", kWingTank};
+  args.insert(args.end(), common.begin(), common.end());
+
+  auto with_out = [&](const fs::path& out) {
+    auto a = args;
+    a.insert(a.end(), {"--out", out.string()});
+    return a;
+  };
+  ASSERT_EQ(run_binary(with_out(straight), straight / "log").status, 0);
+
+  // Start, wait until it is stepping, then stop it.
+  const auto split_args = with_out(split);
+  const fs::path log = split / "log";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen(log.c_str(), "w", stderr);
+    std::freopen("/dev/null", "w", stdout);
+    std::vector<char*> argv = {const_cast<char*>(kBinary.c_str())};
+    for (const auto& a : split_args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kBinary.c_str(), argv.data());
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (file_text(log).find("[gust") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGTERM);
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  ASSERT_TRUE(WIFEXITED(raw)) << file_text(log);
+  ASSERT_EQ(WEXITSTATUS(raw), 143) << file_text(log);
+  const std::string message = file_text(log);
+  EXPECT_NE(message.find("continue with:"), std::string::npos) << message;
+  EXPECT_NE(message.find("--from " + (split / "checkpoint.h5").string()), std::string::npos)
+      << message;
+  EXPECT_EQ(Json::parse(file_text(split / "summary.json"))["status"], "interrupted");
+
+  auto continued = with_out(split);
+  continued.insert(continued.end(), {"--from", (split / "checkpoint.h5").string()});
+  const Result resumed = run_binary(continued, split / "log2");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(Json::parse(file_text(split / "summary.json"))["status"], "finished");
+  for (const char* csv : {"pressures.csv", "cog.csv", "compartments.csv"}) {
+    EXPECT_EQ(file_text(straight / csv), file_text(split / csv)) << csv;
+  }
+  const Json a = Json::parse(file_text(straight / "summary.json"));
+  const Json b = Json::parse(file_text(split / "summary.json"));
+  EXPECT_EQ(a["peak_skin_pressure"], b["peak_skin_pressure"]);
+  EXPECT_EQ(a["steps"], b["steps"]);
+
+  // A corrupted checkpoint is refused with a clear error, exit 2.
+  std::string bytes = file_text(split / "final.h5");
+  bytes.resize(bytes.size() / 2);
+  std::ofstream(split / "cut.h5", std::ios::binary) << bytes;
+  auto from_cut = with_out(scratch_dir("run_cut"));
+  from_cut.insert(from_cut.end(), {"--from", (split / "cut.h5").string()});
+  const Result refused = run_binary(from_cut, split / "log3");
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("cut.h5"), std::string::npos) << refused.output;
+}
+
+}  // namespace
