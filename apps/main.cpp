@@ -23,6 +23,11 @@ usage:
   sloshsph bench [CASE.json] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
       Time N steps (default 100, after 200 settling steps) of a case (default
       cases/wingtank_80.json) with no output, on each thread count; print rates and peak memory.
+  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--out DIR] [--threads N]
+      Run cases/validation (each at its resolutions: error against the analytic reference
+      and wall time) and cases/stress (stability). Writes validation.csv, validation.md and
+      error_vs_runtime.png to DIR (default runs/validate). --quick: coarsest resolution only,
+      stress cases shortened, and each error must be under the case's bound (exit 1 if not).
   sloshsph --help
 
 exit codes: 0 done, 1 runtime error, 2 invalid case, arguments or checkpoint, 3 blow-up (run
@@ -40,8 +45,9 @@ int main(int argc, char** argv) {
   const std::string command = args[0];
   args.erase(args.begin());
   if (command == "run") return sloshsph::app::run_command(args);
+  if (command == "sweep") return sloshsph::app::sweep_command(args);
   if (command == "bench") return sloshsph::app::bench_command(args);
+  if (command == "validate") return sloshsph::app::validate_command(args);
   std::fprintf(stderr, "error: unknown command \"%s\" (see sloshsph --help)\n", command.c_str());
   return 2;
 }
-  if (command == "sweep") return sloshsph::app::sweep_command(args);

@@ -15,13 +15,14 @@ add_library(sloshsph_solver
   src/rates.cpp
   src/run.cpp
   src/scene.cpp
+  src/validation.cpp
 )
 target_include_directories(sloshsph_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sloshsph_solver
 find_package(HDF5 REQUIRED COMPONENTS C)
 # HDF5 stays private: checkpoint.hpp exposes none of its types.
 target_include_directories(sloshsph_solver PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(sloshsph_solver PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
 target_link_libraries(sloshsph_solver PRIVATE ${HDF5_C_LIBRARIES})
+target_link_libraries(sloshsph_solver
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   PRIVATE sloshsph_warnings sloshsph_optimisation)

@@ -27,3 +27,11 @@ target_compile_definitions(app_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOUR
                                              SLOSHSPH_BINARY="$<TARGET_FILE:sloshsph>")
 add_dependencies(app_tests sloshsph)
 gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+
+# Quick validation (coarsest resolutions, each error under its case's bound) and the shortened
+# stress suite, through the command line as users run them.
+add_test(NAME validate_quick
+  COMMAND sloshsph validate --quick --suite validation --out ${CMAKE_CURRENT_BINARY_DIR}/validate_quick)
+add_test(NAME stress_quick
+  COMMAND sloshsph validate --quick --suite stress --out ${CMAKE_CURRENT_BINARY_DIR}/stress_quick)
+set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRONMENT "OMP_NUM_THREADS=2")

@@ -276,6 +276,10 @@ void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const P
   }
   cog_csv << '\n';
   compartments_csv << '\n';
+  // Flushed per row: users follow these files while the run goes on, and validation reads
+  // them while the run object is still alive.
+  cog_csv.flush();
+  compartments_csv.flush();
 }
 
 // ---------------------------------------------------------------- surge front
@@ -380,6 +384,7 @@ void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
   next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
   const Energy e = fluid_energy(state.fluid, gravity_);
   csv_.out() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential << '\n';
+  csv_.out().flush();
   max_kinetic_ = std::max(max_kinetic_, e.kinetic);
   last_kinetic_ = e.kinetic;
   if (!have_first_) first_total_ = e.kinetic + e.potential, have_first_ = true;

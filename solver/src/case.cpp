@@ -166,6 +166,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     ConfigNode fill = root.child("fill");
     spec.fill.dx = spec.model.dx;
     spec.fill.clearance = fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
+    spec.fill.surface_slope = fill.number("surface_slope", 0.0, Range::closed(-1.0, 1.0));
     const bool has_fraction = fill.has("fraction");
     const bool has_blocks = fill.has("blocks");
     if (has_fraction == has_blocks) {
@@ -262,7 +263,9 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   }
   {
     ConfigNode guard = root.child("guard");
-    spec.max_density_deviation = guard.number("max_density_deviation", 0.05, Range::positive());
+    // Far past the weakly-compressible regime (slams reach about v / c0): beyond this the run
+    // no longer means anything. Compression over 1 % is reported, not fatal.
+    spec.max_density_deviation = guard.number("max_density_deviation", 0.10, Range::positive());
     spec.domain_margin = guard.number("domain_margin_over_h", 4.0, Range::non_negative()) * spec.model.h;
     guard.finish();
   }
@@ -304,15 +307,29 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     } else {
       output.raw("analytic_check");
     }
-    if (output_hook) output_hook(output);
-    output.finish();
-  }
     {
       ConfigNode checkpoint = output.child("checkpoint");
       spec.output.checkpoints = checkpoint.boolean("enabled", true);
       spec.output.checkpoint_every = checkpoint.number("every", 0.0, Range::non_negative());
       checkpoint.finish();
     }
+    if (output_hook) output_hook(output);
+    output.finish();
+  }
+  if (root.has("validation")) {
+    ConfigNode v = root.child("validation");
+    spec.validation.suite = v.choice("suite", "validation", {"validation", "stress"});
+    spec.validation.metric = v.choice("metric", "stability",
+                                      {"hydrostatic_profile", "full_compartment", "sloshing_period",
+                                       "free_fall", "poiseuille", "still_water", "stability"});
+    spec.validation.resolutions = v.numbers("resolutions", {spec.model.dx}, 0, Range::positive());
+    if (spec.validation.resolutions.empty()) throw ConfigError(v.path() + "/resolutions", "expected at least one dx");
+    spec.validation.bound = v.number("bound", 0.05, Range::positive());
+    spec.validation.quick_duration = v.number("quick_duration", 0.0, Range::non_negative());
+    v.finish();
+  } else {
+    root.raw("validation");
+  }
   root.finish();
 
   Json derived = Json::object();

@@ -92,8 +92,12 @@ double fill_level(const TankGeometry& geometry, const Point2& up, double fractio
   return 0.5 * (low + high);
 }
 
-FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
+FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& gravity_up,
                        double gravity, const TaitEos& eos, ParticleSet<2>& fluid) {
+  // The level surface is perpendicular to `up`; a slope tilts it (rising toward +x).
+  const double tilt = std::atan(spec.surface_slope);
+  const Point2 up(std::cos(tilt) * gravity_up.x() - std::sin(tilt) * gravity_up.y(),
+                  std::sin(tilt) * gravity_up.x() + std::cos(tilt) * gravity_up.y());
   Point2 lower, upper;
   geometry.bounds(lower, upper);
   const double dx = spec.dx;

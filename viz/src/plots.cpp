@@ -241,4 +241,48 @@ void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
   render_scene(context, chart, size, png);
 }
 
+void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCurve>& curves,
+                           const std::filesystem::path& png, PlotSize size) {
+  // Ten categorical colours, one per case (wrapping beyond ten).
+  static constexpr unsigned char palette[10][3] = {
+      {31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
+      {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+  vtkNew<vtkChartXY> chart;
+  const int font = std::max(12, size.height / 40);
+  std::size_t colour = 0;
+  for (const auto& curve : curves) {
+    vtkNew<vtkTable> table;
+    vtkNew<vtkDoubleArray> x, y;
+    x->SetName("wall time [s]");
+    y->SetName(curve.name.c_str());
+    for (std::size_t i = 0; i < curve.error.size(); ++i) {
+      // Log axes cannot show zero or NaN errors; such points are left out.
+      if (!(curve.error[i] > 0.0) || !(curve.wall_seconds[i] > 0.0)) continue;
+      x->InsertNextValue(curve.wall_seconds[i]);
+      y->InsertNextValue(curve.error[i]);
+    }
+    if (x->GetNumberOfTuples() == 0) continue;
+    table->AddColumn(x);
+    table->AddColumn(y);
+    vtkPlot* line = chart->AddPlot(vtkChart::LINE);
+    line->SetInputData(table, 0, 1);
+    const auto& c = palette[colour++ % 10];
+    line->SetColor(c[0], c[1], c[2], 255);
+    line->SetWidth(2.0);
+  }
+  chart->GetAxis(vtkAxis::LEFT)->SetLogScale(true);
+  chart->GetAxis(vtkAxis::BOTTOM)->SetLogScale(true);
+  chart->GetAxis(vtkAxis::LEFT)->SetTitle("error norm");
+  chart->GetAxis(vtkAxis::BOTTOM)->SetTitle("wall time [s]");
+  style_text(chart->GetAxis(vtkAxis::LEFT)->GetTitleProperties(), font);
+  style_text(chart->GetAxis(vtkAxis::BOTTOM)->GetTitleProperties(), font);
+  style_text(chart->GetAxis(vtkAxis::LEFT)->GetLabelProperties(), font);
+  style_text(chart->GetAxis(vtkAxis::BOTTOM)->GetLabelProperties(), font);
+  chart->SetTitle("Error against run time");
+  style_text(chart->GetTitleProperties(), font + 2);
+  chart->SetShowLegend(true);
+  style_text(chart->GetLegend()->GetLabelProperties(), font);
+  render_scene(context, chart, size, png);
+}
+
 }  // namespace sloshsph::viz

@@ -39,6 +39,16 @@ struct OutputSpec {
   double checkpoint_every = 0.0;     // simulated seconds between periodic checkpoints; 0: none
 };
 
+// How `sloshsph validate` uses a case: which error metric against which analytic reference,
+// at which resolutions, and the bound its quick (coarsest) run must meet.
+struct ValidationSpec {
+  std::string suite;                 // "validation" or "stress"; empty: not a validation case
+  std::string metric;                // see validation.hpp
+  std::vector<double> resolutions;   // dx values, coarsest first
+  double bound = 0.0;                // largest acceptable error of the quick run
+  double quick_duration = 0.0;       // quick runs stop each phase at this time (0: full length)
+};
+
 struct CaseSpec {
   std::string name;
   std::string description;
@@ -53,10 +63,11 @@ struct CaseSpec {
   double expected_max_speed = 0.0;
   ModelParameters model;
   TimeStepControl time;
-  double max_density_deviation = 0.05;
+  double max_density_deviation = 0.10;
   double domain_margin = 0.0;
   std::vector<PhaseSpec> phases;
   OutputSpec output;
+  ValidationSpec validation;
   Json resolved;  // the case as run: defaults and derived values filled in
 };
 

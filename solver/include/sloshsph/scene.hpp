@@ -37,6 +37,9 @@ struct FillSpec {
   double clearance = 0.005;         // minimum distance from any wall
   std::optional<double> fraction;   // fill the tank to this fraction of its area...
   std::vector<Block> blocks;        // ...or fill these rectangles
+  // Initial free surface tilted from level by this slope (rise per unit length toward +x),
+  // e.g. to start a sloshing mode; fraction fills only.
+  double surface_slope = 0.0;
 };
 
 struct FillResult {

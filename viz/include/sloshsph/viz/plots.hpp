@@ -33,4 +33,13 @@ void plot_pressure_histories(OffscreenContext& context, const CsvTable& table,
 void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
                          const std::filesystem::path& png, PlotSize size = {1200, 600});
 
+// One curve per validation case: error norm against wall time, both axes logarithmic.
+struct ErrorCurve {
+  std::string name;
+  std::vector<double> wall_seconds;
+  std::vector<double> error;
+};
+void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCurve>& curves,
+                           const std::filesystem::path& png, PlotSize size = {1200, 800});
+
 }  // namespace sloshsph::viz

@@ -1,0 +1,256 @@
+// `sloshsph validate`: runs the validation cases at several resolutions (error against an
+// analytic reference and wall time) and the stress cases (stability), and reports both.
+#include "commands.hpp"
+#include "sloshsph/case.hpp"
+#include "sloshsph/guard.hpp"
+#include "sloshsph/run.hpp"
+#include "sloshsph/validation.hpp"
+
+#ifdef SLOSHSPH_HAVE_VIZ
+#include "sloshsph/viz/offscreen_context.hpp"
+#include "sloshsph/viz/plots.hpp"
+#endif
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+namespace sloshsph::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ValidateArguments {
+  bool quick = false;
+  std::string suite = "all";
+  fs::path cases = SLOSHSPH_CASES_DIR;
+  fs::path out = "runs/validate";
+  std::string only;
+  int threads = 0;
+};
+
+struct Row {
+  std::string suite, name, status;
+  double dx = 0.0, wall = 0.0, bound = 0.0;
+  std::size_t particles = 0;
+  ValidationOutcome outcome;
+  double max_compression = 0.0, min_dt = 0.0;
+};
+
+ValidateArguments parse_arguments(const std::vector<std::string>& args) {
+  ValidateArguments a;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw ConfigError(args[i], "expects a value");
+      return args[++i];
+    };
+    if (args[i] == "--quick") {
+      a.quick = true;
+    } else if (args[i] == "--suite") {
+      a.suite = value();
+      if (a.suite != "all" && a.suite != "validation" && a.suite != "stress") {
+        throw ConfigError("--suite", "expected all, validation or stress");
+      }
+    } else if (args[i] == "--cases") {
+      a.cases = value();
+    } else if (args[i] == "--out") {
+      a.out = value();
+    } else if (args[i] == "--only") {
+      a.only = value();
+    } else if (args[i] == "--threads") {
+      a.threads = std::stoi(value());
+    } else {
+      throw ConfigError(args[i], "unknown option (see sloshsph --help)");
+    }
+  }
+  return a;
+}
+
+std::vector<fs::path> case_files(const fs::path& folder) {
+  std::vector<fs::path> files;
+  if (!fs::is_directory(folder)) return files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.path().extension() == ".json") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, double dx, bool quick,
+            const fs::path& directory) {
+  Json d = document;
+  d["resolution"]["dx"] = dx;
+  if (quick && base.validation.quick_duration > 0.0) {
+    for (auto& phase : d["phases"]) {
+      phase["duration"] = std::min(phase["duration"].get<double>(), base.validation.quick_duration);
+    }
+  }
+  const CaseSpec spec = parse_case(d, file.parent_path());
+  Row row;
+  row.suite = spec.validation.suite;
+  row.name = spec.name;
+  row.dx = dx;
+  row.bound = spec.validation.bound;
+  fs::create_directories(directory);
+  std::ofstream(directory / "resolved.json") << spec.resolved.dump(2) << '\n';
+  TankRun run(spec);
+  attach_case_analyzers(run, directory);
+  row.particles = run.state().fluid.size();
+  const Point2 start = centroid(run.state().fluid);
+  row.status = "finished";
+  try {
+    run.run();
+  } catch (const BlowUp& e) {
+    row.status = std::string("blow-up: ") + e.what();
+  }
+  const Json summary = run.summary();
+  std::ofstream(directory / "summary.json") << summary.dump(2) << '\n';
+  row.wall = summary["wall_seconds"].get<double>();
+  row.max_compression = run.state().max_compression;
+  row.min_dt = run.state().min_dt;
+  row.outcome = evaluate_validation(spec.validation.metric, start, run, directory);
+  return row;
+}
+
+// Observed order between successive resolutions: log(e1 / e2) / log(dx1 / dx2).
+std::vector<double> convergence_orders(const std::vector<Row>& rows) {
+  std::vector<double> orders;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double e1 = rows[i - 1].outcome.error, e2 = rows[i].outcome.error;
+    orders.push_back(e1 > 0 && e2 > 0 ? std::log(e1 / e2) / std::log(rows[i - 1].dx / rows[i].dx)
+                                      : std::nan(""));
+  }
+  return orders;
+}
+
+}  // namespace
+
+int validate_command(const std::vector<std::string>& args) {
+  ValidateArguments a;
+  try {
+    a = parse_arguments(args);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+  std::vector<fs::path> files;
+  for (const std::string suite : {"validation", "stress"}) {
+    if (a.suite != "all" && a.suite != suite) continue;
+    for (const auto& f : case_files(a.cases / suite)) {
+      if (a.only.empty() || f.stem().string().find(a.only) != std::string::npos) files.push_back(f);
+    }
+  }
+  if (files.empty()) {
+    std::fprintf(stderr, "error: no cases found under %s\n", a.cases.string().c_str());
+    return 2;
+  }
+  fs::create_directories(a.out);
+  std::map<std::string, std::vector<Row>> by_case;
+  std::vector<std::string> order;
+  int failures = 0;
+  for (const auto& file : files) {
+    Json document;
+    CaseSpec base;
+    try {
+      document = load_json_file(file.string());
+      base = parse_case(document, file.parent_path());
+    } catch (const ConfigError& e) {
+      std::fprintf(stderr, "error: %s: %s\n", file.string().c_str(), e.what());
+      return 2;
+    }
+    if (base.validation.suite.empty()) continue;
+    std::vector<double> resolutions = base.validation.resolutions;
+    if (a.quick) resolutions.resize(1);
+    order.push_back(base.name);
+    for (const double dx : resolutions) {
+      char folder[64];
+      std::snprintf(folder, sizeof folder, "dx_%g", dx);
+      std::fprintf(stderr, "validate: %s at dx = %g ...\n", base.name.c_str(), dx);
+      Row row;
+      try {
+        row = run_one(file, document, base, dx, a.quick, a.out / base.name / folder);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: %s: %s\n", base.name.c_str(), e.what());
+        return 1;
+      }
+      const bool blew_up = row.status != "finished";
+      bool ok;
+      if (row.suite == "stress") {
+        // A stress case passes by finishing cleanly or by the guard stopping it with its message;
+        // never by losing particles through a wall.
+        ok = row.outcome.particles_lost == 0 && (blew_up || std::isfinite(row.outcome.error));
+      } else {
+        ok = !blew_up && std::isfinite(row.outcome.error) && (!a.quick || row.outcome.error <= row.bound);
+      }
+      failures += ok ? 0 : 1;
+      std::fprintf(stderr, "  %s: error %.4g (bound %.4g), %zu particles, %.1f s, %s%s\n", row.name.c_str(),
+                   row.outcome.error, row.bound, row.particles, row.wall, row.status.c_str(), ok ? "" : "  FAILED");
+      by_case[base.name].push_back(row);
+    }
+  }
+
+  std::ofstream csv(a.out / "validation.csv");
+  csv << "suite,case,dx,particles,wall_s,error,bound,status,max_compression,particles_lost,min_dt,max_kinetic_j,energy_change_j\n";
+  std::ofstream md(a.out / "validation.md");
+  md << "# sloshsph validation" << (a.quick ? " (quick: coarsest resolutions)" : "") << "\n\n";
+  md << "| suite | case | dx (m) | particles | wall (s) | error | observed order | status |\n|---|---|---|---|---|---|---|---|\n";
+  for (const auto& name : order) {
+    const auto& rows = by_case[name];
+    const auto orders = convergence_orders(rows);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const Row& r = rows[i];
+      csv << r.suite << ',' << r.name << ',' << r.dx << ',' << r.particles << ',' << r.wall << ',' << r.outcome.error
+          << ',' << r.bound << ",\"" << r.status << "\"," << r.max_compression << ',' << r.outcome.particles_lost << ','
+          << r.min_dt << ',' << r.outcome.max_kinetic << ',' << r.outcome.energy_change << '\n';
+      char order_text[32] = "";
+      if (i > 0 && std::isfinite(orders[i - 1])) std::snprintf(order_text, sizeof order_text, "%.2f", orders[i - 1]);
+      md << "| " << r.suite << " | " << r.name << " | " << r.dx << " | " << r.particles << " | " << r.wall << " | "
+         << r.outcome.error << " | " << order_text << " | " << (r.status == "finished" ? "finished" : "blow-up") << " |\n";
+    }
+  }
+  md << "\nMetrics:\n\n";
+  for (const auto& name : order) {
+    const Row& r = by_case[name].back();
+    md << "- **" << name << "**: " << r.outcome.detail << "; largest compression " << r.max_compression
+       << ", particles lost " << r.outcome.particles_lost << ", smallest dt " << r.min_dt << " s, largest kinetic energy "
+       << r.outcome.max_kinetic << " J/m, energy change " << r.outcome.energy_change << " J/m\n";
+  }
+#ifdef SLOSHSPH_HAVE_VIZ
+  try {
+    std::vector<viz::ErrorCurve> curves;
+    for (const auto& name : order) {
+      const auto& rows = by_case[name];
+      if (rows.empty() || rows.front().suite != "validation") continue;
+      viz::ErrorCurve curve{name, {}, {}};
+      for (const auto& r : rows) {
+        curve.wall_seconds.push_back(r.wall);
+        curve.error.push_back(r.outcome.error);
+      }
+      curves.push_back(curve);
+    }
+    if (!curves.empty()) {
+      viz::OffscreenContext context(1200, 800);
+      viz::plot_error_vs_runtime(context, curves, a.out / "error_vs_runtime.png");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: error_vs_runtime.png not drawn: %s\n", e.what());
+  }
+#endif
+  std::printf("validation: %zu cases, %d failed; results in %s (validation.csv, validation.md%s)\n", order.size(),
+              failures, a.out.string().c_str(),
+#ifdef SLOSHSPH_HAVE_VIZ
+              ", error_vs_runtime.png"
+#else
+              ""
+#endif
+  );
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace sloshsph::app

@@ -1,0 +1,164 @@
+#include "sloshsph/validation.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+namespace sloshsph {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Reads the named columns of a CSV written by the analyzers.
+std::vector<std::vector<double>> read_columns(const std::filesystem::path& file,
+                                              const std::vector<std::string>& names) {
+  std::ifstream in(file);
+  std::string line;
+  std::vector<std::vector<double>> columns(names.size());
+  if (!std::getline(in, line)) return columns;
+  std::vector<std::string> header;
+  {
+    std::stringstream s(line);
+    std::string cell;
+    while (std::getline(s, cell, ',')) header.push_back(cell);
+  }
+  std::vector<int> index(names.size(), -1);
+  for (std::size_t n = 0; n < names.size(); ++n) {
+    for (std::size_t h = 0; h < header.size(); ++h) {
+      if (header[h] == names[n]) index[n] = static_cast<int>(h);
+    }
+  }
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    std::string cell;
+    while (std::getline(s, cell, ',')) cells.push_back(cell);
+    for (std::size_t n = 0; n < names.size(); ++n) {
+      if (index[n] >= 0 && static_cast<std::size_t>(index[n]) < cells.size()) {
+        columns[n].push_back(std::stod(cells[static_cast<std::size_t>(index[n])]));
+      }
+    }
+  }
+  return columns;
+}
+
+std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0) {
+  char text[256];
+  std::snprintf(text, sizeof text, pattern, a, b, c);
+  return text;
+}
+
+double total_mass(const ParticleSet<2>& fluid) {
+  double m = 0.0;
+  for (const double x : fluid.mass) m += x;
+  return m;
+}
+
+}  // namespace
+
+double oscillation_period(const std::vector<double>& t, const std::vector<double>& x) {
+  if (t.size() < 4) return kNaN;
+  double mean = 0.0;
+  for (const double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  std::vector<double> crossings;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    const double a = x[i - 1] - mean, b = x[i] - mean;
+    if ((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0)) {
+      crossings.push_back(t[i - 1] + (t[i] - t[i - 1]) * a / (a - b));
+    }
+  }
+  if (crossings.size() < 3) return kNaN;
+  // Consecutive mean-crossings are half a period apart.
+  return 2.0 * (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+}
+
+double sloshing_period_reference(double gravity, double length, double depth) {
+  const double k = std::numbers::pi / length;
+  return 2.0 * std::numbers::pi / std::sqrt(gravity * k * std::tanh(k * depth));
+}
+
+std::size_t particles_outside(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
+  std::size_t lost = 0;
+  for (const auto& p : fluid.position) lost += geometry.inside(p) ? 0 : 1;
+  return lost;
+}
+
+Point2 centroid(const ParticleSet<2>& fluid) {
+  Point2 moment = Point2::Zero();
+  for (std::size_t i = 0; i < fluid.size(); ++i) moment += fluid.mass[i] * fluid.position[i];
+  return moment / total_mass(fluid);
+}
+
+ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
+                                      const TankRun& run, const std::filesystem::path& directory) {
+  const CaseSpec& spec = run.spec();
+  const auto& fluid = run.state().fluid;
+  const Json summary = run.summary();
+  ValidationOutcome out;
+  out.particles_lost = particles_outside(spec.geometry, fluid);
+  if (summary.contains("energy")) {
+    out.max_kinetic = summary["energy"]["max_kinetic_j"].get<double>();
+    out.energy_change = summary["energy"]["total_change_j"].get<double>();
+  }
+  out.error = kNaN;
+  const double rho0 = spec.model.rho0, g = spec.gravity;
+  Point2 lower, upper;
+  spec.geometry.bounds(lower, upper);
+  const double width = upper.x() - lower.x();
+  const double depth = total_mass(fluid) / rho0 / width;
+
+  if (metric == "hydrostatic_profile" || metric == "still_water") {
+    const auto bins = pressure_profile(spec.geometry, fluid, rho0, g, spec.model.h, 10);
+    double worst = 0.0;
+    int used = 0;
+    for (const auto& b : bins) {
+      if (b.count == 0) continue;
+      worst = std::max(worst, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
+      ++used;
+    }
+    out.error = used > 0 ? worst : kNaN;
+    out.detail = format("largest |P - rho g (H - y)| / rho g (H - y) over %g interior bins", used);
+    if (metric == "still_water") {
+      // Bottom pressure from the last skin-pressure sample against rho g H.
+      const auto columns = read_columns(directory / "pressures.csv", {"C01_L"});
+      if (!columns[0].empty()) {
+        const double expected = rho0 * g * depth;
+        const double bottom = columns[0].back();
+        const double deviation = std::abs(bottom - expected) / expected;
+        out.detail += format("; bottom pressure %.1f Pa vs rho g H = %.1f Pa (%.4f)", bottom, expected, deviation);
+        out.error = std::max(out.error, deviation);
+      }
+    }
+  } else if (metric == "full_compartment") {
+    if (summary.contains("analytic_check")) {
+      out.error = summary["analytic_check"]["relative_l2_error"].get<double>();
+      out.detail = "relative L2 error of (P_L - P_U) against m_c a_n / w over the gust";
+    }
+  } else if (metric == "sloshing_period") {
+    const auto columns = read_columns(directory / "cog.csv", {"t", "x"});
+    const double period = oscillation_period(columns[0], columns[1]);
+    const double reference = sloshing_period_reference(g, width, depth);
+    out.error = std::abs(period - reference) / reference;
+    out.detail = format("period %.4f s vs %.4f s from omega^2 = g k tanh(k h), h = %.4f m", period, reference, depth);
+  } else if (metric == "free_fall") {
+    const auto columns = read_columns(directory / "cog.csv", {"t", "y"});
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < columns[0].size(); ++i) {
+      const double t = columns[0][i];
+      const double reference = initial_centroid.y() - 0.5 * g * t * t;
+      worst = std::max(worst, std::abs(columns[1][i] - reference));
+      scale = std::max(scale, 0.5 * g * t * t);
+    }
+    out.error = scale > 0.0 ? worst / scale : kNaN;
+    out.detail = format("largest |y_c - (y0 - g t^2 / 2)| / (g t_end^2 / 2), drop %.3f m", scale);
+  } else {
+    out.error = run.state().max_compression;
+    out.detail = "largest |rho / rho0 - 1|";
+  }
+  return out;
+}
+
+}  // namespace sloshsph
