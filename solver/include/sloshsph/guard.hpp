@@ -15,7 +15,7 @@ class BlowUp : public std::runtime_error {
 template <int Dim>
 struct BlowUpGuard {
   double rho0 = 1000.0;
-  double max_density_deviation = 0.05;  // |rho/rho0 - 1| above this stops the run
+  double max_density_deviation = 0.10;  // |rho/rho0 - 1| above this stops the run
   Vec<Dim> domain_lower = Vec<Dim>::Constant(-1e30);
   Vec<Dim> domain_upper = Vec<Dim>::Constant(1e30);
 
