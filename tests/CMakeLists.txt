@@ -9,6 +9,7 @@ add_executable(solver_tests
   test_geometry.cpp
   test_cases.cpp
   test_wingtank.cpp
+  test_optimised_rates.cpp
   test_checkpoint.cpp
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)

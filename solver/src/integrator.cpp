@@ -20,18 +20,24 @@ void Integrator<Dim>::update_pressure(ParticleSet<Dim>& fluid) const {
 template <int Dim>
 void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
   if (!walls_indexed_) {
-    wall_cells_.build(state.walls.position, model_.support());  // walls never move
+    // Walls never move. Cells as small as the wall force's range keep the wall candidates of
+    // each fluid particle few.
+    wall_cells_.build(state.walls.position, rates_.wall_interaction_radius());
     walls_indexed_ = true;
   }
-  fluid_cells_.build(state.fluid.position, model_.support());
+  fluid_cells_.build(state.fluid.position, model_.support(), fluid_cells_per_support);
   const bool reorder = control_.reorder_every > 0 &&
                        state.step % static_cast<std::uint64_t>(control_.reorder_every) == 0;
   if (reorder) {
     // Particles that are close in space become close in memory: the pair loop then streams.
     state.fluid.permute(fluid_cells_.sorted(), scratch_);
     std::swap(state.fluid, scratch_);
-    fluid_cells_.build(state.fluid.position, model_.support());
+    fluid_cells_.build(state.fluid.position, model_.support(), fluid_cells_per_support);
   }
+  rates_.build_neighbours(state.fluid, fluid_cells_);
+  neighbours_step_ = state.step;
+  neighbours_particles_ = state.fluid.size();
+  neighbours_built_ = true;
 }
 
 template <int Dim>
@@ -39,8 +45,8 @@ void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Di
   update_pressure(state.fluid);
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
-  rates_.evaluate_acceleration(state.fluid, state.walls, fluid_cells_, wall_cells_, b);
-  rates_.evaluate_density_rate(state.fluid, fluid_cells_, b);
+  rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
+  rates_.evaluate_density_rate(state.fluid, b);
   guard_.check(state);
 }
 
@@ -82,21 +88,32 @@ void Integrator<Dim>::half_kick(ParticleSet<Dim>& fluid, double half_dt) const {
 // Updating density and velocity from each other's newest values keeps the acoustic modes
 // stable; taking both from the same half step instead amplifies them every step.
 template <int Dim>
-void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& body_force, double dt) {
-  half_kick(state.fluid, 0.5 * dt);
-  rates_.evaluate_density_rate(state.fluid, fluid_cells_, body_force.at(state.time + 0.5 * dt));
-  auto& fluid = state.fluid;
+void Integrator<Dim>::drift(ParticleSet<Dim>& fluid, double dt) const {
   const std::size_t n = fluid.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     fluid.position[i] += dt * fluid.velocity[i];
     fluid.density[i] += dt * fluid.density_rate[i];
+    fluid.pressure[i] = eos_.pressure(fluid.density[i]);
   }
-  update_pressure(fluid);
+}
+
+template <int Dim>
+void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& body_force,
+                           double dt) {
+  // The last step (or initialise) listed the neighbours at these positions; rebuild only if
+  // the state has been changed since without initialise().
+  if (!neighbours_built_ || neighbours_step_ != state.step ||
+      neighbours_particles_ != state.fluid.size()) {
+    rebuild_neighbours(state);
+  }
+  half_kick(state.fluid, 0.5 * dt);
+  rates_.evaluate_density_rate(state.fluid, body_force.at(state.time + 0.5 * dt));
+  drift(state.fluid, dt);
   state.time += dt;
   state.step += 1;
   rebuild_neighbours(state);
-  rates_.evaluate_acceleration(state.fluid, state.walls, fluid_cells_, wall_cells_, body_force.at(state.time));
+  rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, body_force.at(state.time));
   half_kick(state.fluid, 0.5 * dt);
   state.dt = dt;
   state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;

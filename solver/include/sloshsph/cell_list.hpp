@@ -1,99 +1,171 @@
 #pragma once
 // Uniform-grid neighbour search over the bounding box of the particles it is built for.
 // Building is a stable counting sort by cell: linear in the particle count, and the resulting
-// order is deterministic, so pair sums are always taken in the same order.
-#include "sloshsph/types.hpp"
+// order is deterministic, so pair sums are always taken in the same order. The sort runs in
+// parallel over contiguous blocks of particles; being stable, its result does not depend on
+// the number of blocks (threads).
+#include <omp.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
+#include "sloshsph/types.hpp"
+
 namespace sloshsph {
+
+// floor() as an integer without a libm call (baseline x86-64 has no rounding instruction).
+inline long floor_to_long(double value) {
+  const long truncated = static_cast<long>(value);
+  return truncated - static_cast<long>(value < static_cast<double>(truncated));
+}
 
 template <int Dim>
 class CellList {
  public:
   using VecD = Vec<Dim>;
 
-  // cell_size must be at least the interaction radius; the grid spans the points' bounding box.
-  void build(const std::vector<VecD>& points, double cell_size) {
+  // Cells of radius / cells_per_radius over the points' bounding box; queries visit the cells
+  // within cells_per_radius of the query's cell, so they see every point within radius. Smaller
+  // cells (2 per radius) cut the candidates per query from 9 r^2 to 6.25 r^2 in 2-D.
+  void build(const std::vector<VecD>& points, double radius, int cells_per_radius = 1) {
     // Slightly larger cells so that rounding in floor() can never put two points closer than
-    // the radius more than one cell apart.
-    cell_size_ = cell_size * (1.0 + 1e-12);
+    // the radius more than cells_per_radius cells apart.
+    reach_ = std::max(1, cells_per_radius);
+    cell_size_ = radius / reach_ * (1.0 + 1e-12);
     inverse_cell_size_ = 1.0 / cell_size_;
     const std::size_t n = points.size();
-    VecD lo = VecD::Constant(0.0), hi = VecD::Constant(0.0);
-    if (n > 0) {
-      lo = points[0];
-      hi = points[0];
-      for (const auto& p : points) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    }
-    origin_ = lo;
-    std::size_t total = 1;
-    for (int d = 0; d < Dim; ++d) {
-      dims_[d] = static_cast<long>(std::floor((hi[d] - lo[d]) * inverse_cell_size_)) + 1;
-      total *= static_cast<std::size_t>(dims_[d]);
-    }
+    set_grid(points);
     cell_of_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) cell_of_[i] = static_cast<Index>(linear(coordinates(points[i])));
-    cell_start_.assign(total + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
-    for (std::size_t c = 0; c < total; ++c) cell_start_[c + 1] += cell_start_[c];
     sorted_.resize(n);
-    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) sorted_[fill_[cell_of_[i]]++] = static_cast<Index>(i);
+    const std::size_t total = cell_count_from_dims();
+    cell_start_.assign(total + 1, 0);
+
+    // Each block of particles counts its cells; a particle's slot is then the cell's start plus
+    // the particles of that cell in earlier blocks and earlier in its own block.
+    const std::size_t blocks = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+    block_fill_.assign(blocks * total, 0);
+#pragma omp parallel num_threads(static_cast <int>(blocks))
+    {
+      const std::size_t block = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      // With fewer threads than asked for, the last blocks stay empty, which is still correct.
+      const std::size_t first = n * block / team, last = n * (block + 1) / team;
+      Index* counts = block_fill_.data() + block * total;
+      for (std::size_t i = first; i < last; ++i) {
+        const Index cell = static_cast<Index>(linear(coordinates(points[i])));
+        cell_of_[i] = cell;
+        ++counts[cell];
+      }
+#pragma omp barrier
+#pragma omp single
+      {
+        // Exclusive prefix over cells, then over blocks within each cell.
+        Index running = 0;
+        for (std::size_t c = 0; c < total; ++c) {
+          cell_start_[c] = running;
+          for (std::size_t b = 0; b < blocks; ++b) {
+            const Index count = block_fill_[b * total + c];
+            block_fill_[b * total + c] = running;
+            running += count;
+          }
+        }
+        cell_start_[total] = running;
+      }
+      for (std::size_t i = first; i < last; ++i)
+        sorted_[counts[cell_of_[i]]++] = static_cast<Index>(i);
+    }
   }
 
   // Particle indices ordered by cell (stable); after a reorder with this order it is 0..n-1.
-  const std::vector<Index>& sorted() const { return sorted_; }
-  std::size_t cell_count() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
-  double cell_size() const { return cell_size_; }
+  const std::vector<Index>& sorted() const {
+    return sorted_;
+  }
+  std::size_t cell_count() const {
+    return cell_start_.empty() ? 0 : cell_start_.size() - 1;
+  }
+  double cell_size() const {
+    return cell_size_;
+  }
 
-  // Calls visit(j) for every particle j in the cells around x (x's own cell and its neighbours).
+  // Calls visit(j) for every particle j in the cells around x (x's own cell and those within
+  // cells_per_radius of it).
   // x may lie outside the grid (e.g. a wall particle querying the fluid grid).
   template <class Visit>
   void for_each_candidate(const VecD& x, Visit&& visit) const {
+    for_each_candidate_range(x, [&](Index begin, Index end) {
+      for (Index k = begin; k < end; ++k) visit(sorted_[k]);
+    });
+  }
+
+  // Calls visit(begin, end) for each contiguous range [begin, end) of sorted() that holds the
+  // candidates around x: one range per row of neighbouring cells, so that loops can stream.
+  template <class VisitRange>
+  void for_each_candidate_range(const VecD& x, VisitRange&& visit) const {
     if (sorted_.empty()) return;
-    std::array<long, Dim> c;
-    for (int d = 0; d < Dim; ++d) c[d] = static_cast<long>(std::floor((x[d] - origin_[d]) * inverse_cell_size_));
     std::array<long, Dim> lo, hi;
     for (int d = 0; d < Dim; ++d) {
-      lo[d] = std::max(c[d] - 1, 0L);
-      hi[d] = std::min(c[d] + 1, dims_[d] - 1);
+      const long c = floor_to_long((x[d] - origin_[d]) * inverse_cell_size_);
+      lo[d] = std::max(c - reach_, 0L);
+      hi[d] = std::min(c + reach_, dims_[d] - 1);
       if (lo[d] > hi[d]) return;
     }
     // Cells adjacent along axis 0 are consecutive, so each row is one contiguous range.
     if constexpr (Dim == 2) {
-      for (long y = lo[1]; y <= hi[1]; ++y) {
-        visit_range(y * dims_[0] + lo[0], y * dims_[0] + hi[0], visit);
-      }
+      for (long y = lo[1]; y <= hi[1]; ++y)
+        visit_row(y * dims_[0] + lo[0], y * dims_[0] + hi[0], visit);
     } else {
       for (long z = lo[2]; z <= hi[2]; ++z) {
         for (long y = lo[1]; y <= hi[1]; ++y) {
           const long row = (z * dims_[1] + y) * dims_[0];
-          visit_range(row + lo[0], row + hi[0], visit);
+          visit_row(row + lo[0], row + hi[0], visit);
         }
       }
     }
   }
 
  private:
-  template <class Visit>
-  void visit_range(long first_cell, long last_cell, Visit& visit) const {
-    const Index begin = cell_start_[static_cast<std::size_t>(first_cell)];
-    const Index end = cell_start_[static_cast<std::size_t>(last_cell) + 1];
-    for (Index k = begin; k < end; ++k) visit(sorted_[k]);
+  template <class VisitRange>
+  void visit_row(long first_cell, long last_cell, VisitRange& visit) const {
+    visit(cell_start_[static_cast<std::size_t>(first_cell)],
+          cell_start_[static_cast<std::size_t>(last_cell) + 1]);
+  }
+
+  void set_grid(const std::vector<VecD>& points) {
+    const std::size_t n = points.size();
+    std::array<double, Dim> lo, hi;
+    lo.fill(0.0);
+    hi.fill(0.0);
+    if (n > 0) {
+      // min and max are exact, so the parallel reduction is the same for any thread count.
+      for (int d = 0; d < Dim; ++d) {
+        double low = points[0][d], high = points[0][d];
+#pragma omp parallel for schedule(static) reduction(min : low) reduction(max : high)
+        for (std::size_t i = 0; i < n; ++i) {
+          low = std::min(low, points[i][d]);
+          high = std::max(high, points[i][d]);
+        }
+        lo[d] = low;
+        hi[d] = high;
+      }
+    }
+    for (int d = 0; d < Dim; ++d) {
+      origin_[d] = lo[d];
+      dims_[d] = floor_to_long((hi[d] - lo[d]) * inverse_cell_size_) + 1;
+    }
+  }
+  std::size_t cell_count_from_dims() const {
+    std::size_t total = 1;
+    for (int d = 0; d < Dim; ++d) total *= static_cast<std::size_t>(dims_[d]);
+    return total;
   }
 
   std::array<long, Dim> coordinates(const VecD& x) const {
     std::array<long, Dim> c;
     for (int d = 0; d < Dim; ++d) {
-      c[d] = std::clamp(static_cast<long>(std::floor((x[d] - origin_[d]) * inverse_cell_size_)), 0L,
-                        dims_[d] - 1);
+      c[d] = std::clamp(floor_to_long((x[d] - origin_[d]) * inverse_cell_size_), 0L, dims_[d] - 1);
     }
     return c;
   }
@@ -103,13 +175,14 @@ class CellList {
     return index;
   }
 
+  long reach_ = 1;  // cells per radius
   double cell_size_ = 1.0;
   double inverse_cell_size_ = 1.0;
   VecD origin_ = VecD::Zero();
   std::array<long, Dim> dims_{};
   std::vector<Index> cell_of_;
   std::vector<Index> cell_start_;
-  std::vector<Index> fill_;
+  std::vector<Index> block_fill_;  // per block and cell: counts, then the next free slot
   std::vector<Index> sorted_;
 };
 

@@ -1,6 +1,8 @@
 #pragma once
 // Kick-drift-kick (velocity Verlet) time integration with one rate evaluation per step and an
 // adaptive time step. The integrator is the only code that advances time.
+#include <limits>
+
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/eos.hpp"
@@ -8,24 +10,28 @@
 #include "sloshsph/rates.hpp"
 #include "sloshsph/state.hpp"
 
-#include <limits>
-
 namespace sloshsph {
 
 struct TimeStepControl {
-  double cfl = 0.2;             // dt <= cfl h / (c0 + max |v|)
-  double force_factor = 0.25;   // dt <= force_factor sqrt(h / max |a|)
+  double cfl = 0.2;               // dt <= cfl h / (c0 + max |v|)
+  double force_factor = 0.25;     // dt <= force_factor sqrt(h / max |a|)
   double viscous_factor = 0.125;  // dt <= viscous_factor h^2 / nu
   double max_dt = std::numeric_limits<double>::infinity();
-  int reorder_every = 20;       // steps between re-sorting the fluid arrays by cell (0: never)
+  int reorder_every = 20;  // steps between re-sorting the fluid arrays by cell (0: never)
 };
 
 template <int Dim>
 class Integrator {
  public:
-  Integrator(const ModelParameters& model, const TimeStepControl& control, const BlowUpGuard<Dim>& guard);
+  // Half-support fluid cells: fewer neighbour candidates per particle than support-sized ones.
+  static constexpr int fluid_cells_per_support = 2;
+
+  Integrator(const ModelParameters& model, const TimeStepControl& control,
+             const BlowUpGuard<Dim>& guard);
 
   // Builds the neighbour grids, sets pressures and evaluates the rates at the current state.
+  // Call it again after changing the state other than through step() (the neighbour list the
+  // next step starts from belongs to the positions step() left).
   void initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force);
   // The largest stable dt for the state's current rates.
   double stable_dt(const SimulationState<Dim>& state) const;
@@ -40,11 +46,15 @@ class Integrator {
   const TaitEos& eos() const { return eos_; }
   const CellList<Dim>& fluid_cells() const { return fluid_cells_; }
 
- private:
+  // The stages of step(), public so that benchmarks can time them one by one.
   void half_kick(ParticleSet<Dim>& fluid, double half_dt) const;
+  // x += dt v, rho += dt drho/dt, then P = P(rho).
+  void drift(ParticleSet<Dim>& fluid, double dt) const;
   void update_pressure(ParticleSet<Dim>& fluid) const;
+  // Cell lists, the periodic reorder of the fluid by cell, and the fluid neighbour list.
   void rebuild_neighbours(SimulationState<Dim>& state);
 
+ private:
   ModelParameters model_;
   TimeStepControl control_;
   BlowUpGuard<Dim> guard_;
@@ -54,6 +64,10 @@ class Integrator {
   CellList<Dim> wall_cells_;
   ParticleSet<Dim> scratch_;
   bool walls_indexed_ = false;
+  // The step and particle count the neighbour list was built for (a guard against a stale one).
+  std::uint64_t neighbours_step_ = 0;
+  std::size_t neighbours_particles_ = 0;
+  bool neighbours_built_ = false;
   double damping_time_ = 0.0;
 };
 

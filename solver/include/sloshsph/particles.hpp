@@ -73,6 +73,8 @@ template <int Dim>
 void ParticleSet<Dim>::permute(const std::vector<Index>& order, ParticleSet& out) const {
   const std::size_t n = order.size();
   out.resize(n);
+  // A gather: every output slot is written once, so the copy parallelises without races.
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const Index j = order[i];
     out.position[i] = position[j];

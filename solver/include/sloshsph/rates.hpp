@@ -2,11 +2,18 @@
 // The compute that evaluates every particle's rates (acceleration, density rate) and the force
 // each wall particle receives. Loops gather over neighbours (no atomics, no scatter), each
 // particle's sum in the cell list's fixed order, so results do not depend on the thread count.
+//
+// The fluid pairs are found once per set of positions (build_neighbours) and kept with their
+// kernel gradient factors; both evaluations read that list. The integrator builds it after the
+// drift, so the acceleration of step n and the density rate of step n + 1, which see the same
+// positions, share one neighbour search.
+#include <cstdint>
+#include <vector>
+
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/model.hpp"
+#include "sloshsph/neighbour_list.hpp"
 #include "sloshsph/particles.hpp"
-
-#include <cstdint>
 
 namespace sloshsph {
 
@@ -15,32 +22,40 @@ class RateEvaluator {
  public:
   explicit RateEvaluator(const ModelParameters& model) : model_(model) {}
 
-  // Fills fluid.density_rate (continuity and, if enabled, density diffusion). Kept apart
-  // from the accelerations so that the integrator can drift density with the mid-step
-  // velocity, which keeps the density-velocity coupling symplectic (stable).
-  void evaluate_density_rate(ParticleSet<Dim>& fluid, const CellList<Dim>& fluid_cells,
-                             const Vec<Dim>& body_force);
-  // Fills fluid.acceleration and walls.wall_force. The cell lists must be built on the
-  // current positions with cell size >= model.support().
-  void evaluate_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& walls,
-                             const CellList<Dim>& fluid_cells, const CellList<Dim>& wall_cells,
-                             const Vec<Dim>& body_force);
+  // Lists the fluid pairs within the support on fluid's current positions. fluid_cells must be
+  // built on those positions with cell size >= model.support(). Call again whenever the
+  // positions or the order of the fluid particles change.
+  void build_neighbours(const ParticleSet<Dim>& fluid, const CellList<Dim>& fluid_cells);
 
-  // Fluid-fluid pairs within the support in the last evaluation (each pair counted from both sides).
-  std::uint64_t last_pair_count() const { return pair_count_; }
+  // Fills fluid.density_rate (continuity and, if enabled, density diffusion) from the listed
+  // pairs. Kept apart from the accelerations so that the integrator can drift density with the
+  // mid-step velocity, which keeps the density-velocity coupling symplectic (stable).
+  void evaluate_density_rate(ParticleSet<Dim>& fluid, const Vec<Dim>& body_force);
+  // Fills fluid.acceleration and walls.wall_force from the listed pairs. wall_cells must be
+  // built on the wall positions with cell size >= wall_interaction_radius().
+  void evaluate_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& walls,
+                             const CellList<Dim>& wall_cells, const Vec<Dim>& body_force);
+
+  // The range of the wall force: the smallest cell size the wall cell list may have.
+  double wall_interaction_radius() const { return model_.wall_r0; }
+  // Fluid-fluid pairs within the support in the last neighbour list (each pair counted from both
+  // sides); every evaluation visits exactly these.
+  std::uint64_t last_pair_count() const { return neighbours_.pair_count(); }
+  const NeighbourList<Dim>& neighbours() const { return neighbours_; }
   const ModelParameters& model() const { return model_; }
 
  private:
-  template <class KernelT>
-  void density_rate_with(const KernelT& kernel, ParticleSet<Dim>& fluid,
-                         const CellList<Dim>& fluid_cells, const Vec<Dim>& body_force);
-  template <class KernelT>
-  void acceleration_with(const KernelT& kernel, ParticleSet<Dim>& fluid, ParticleSet<Dim>& walls,
-                         const CellList<Dim>& fluid_cells, const CellList<Dim>& wall_cells,
-                         const Vec<Dim>& body_force);
+  // A wall particle's reaction from one fluid particle, kept in fluid order.
+  struct WallContact {
+    Index wall;
+    Vec<Dim> force;
+  };
 
   ModelParameters model_;
-  std::uint64_t pair_count_ = 0;
+  NeighbourList<Dim> neighbours_;
+  std::vector<double> pressure_over_rho2_;  // P / rho^2 per fluid particle, for the pressure term
+  std::vector<double> inverse_density_;
+  std::vector<std::vector<WallContact>> wall_contacts_;  // per neighbour-list chunk
 };
 
 extern template class RateEvaluator<2>;

@@ -1,0 +1,220 @@
+// The optimised rate loops (neighbour list, shared pair factors, fused viscous terms, wall
+// contacts) against a straightforward reference: all pairs by brute force, each force term from
+// forces.hpp, the kernel's own factor(r). They must agree to round-off.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <variant>
+
+#include "sloshsph/eos.hpp"
+#include "sloshsph/forces.hpp"
+#include "sloshsph/integrator.hpp"
+
+namespace sloshsph {
+namespace {
+
+ModelParameters block_model(KernelType kernel, bool diffusion) {
+  ModelParameters m;
+  m.kernel = kernel;
+  m.dx = 0.01;
+  m.h = 0.013;
+  m.rho0 = 1000.0;
+  m.c0 = 20.0;
+  m.alpha = 0.05;
+  m.mu = 1e-3;
+  m.density_diffusion = diffusion;
+  m.wall_strength = 2.0;
+  m.wall_r0 = 0.005;
+  return m;
+}
+
+// A jittered block of fluid with random velocities and densities in a box of wall particles,
+// close enough that the particles next to the walls feel them.
+SimulationState<2> block_with_walls(unsigned seed, const ModelParameters& model) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), speed(-0.5, 0.5),
+      density(995.0, 1010.0);
+  const int nx = 24, ny = 16;
+  SimulationState<2> s;
+  s.fluid.resize(static_cast<std::size_t>(nx * ny));
+  const TaitEos eos{model.rho0, model.c0};
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const std::size_t k = static_cast<std::size_t>(i * ny + j);
+      s.fluid.position[k] =
+          Vec<2>((i + 0.4 + jitter(random)) * model.dx, (j + 0.4 + jitter(random)) * model.dx);
+      s.fluid.velocity[k] = Vec<2>(speed(random), speed(random));
+      s.fluid.density[k] = density(random);
+      s.fluid.pressure[k] = eos.pressure(s.fluid.density[k]);
+      s.fluid.mass[k] = 0.1 * (1.0 + 0.1 * jitter(random));
+      s.fluid.id[k] = static_cast<std::int64_t>(k);
+    }
+  }
+  std::vector<Vec<2>> walls;
+  const double spacing = 0.25 * model.dx, width = nx * model.dx, height = ny * model.dx;
+  for (double x = 0.0; x <= width; x += spacing) {
+    walls.emplace_back(x, 0.0);
+    walls.emplace_back(x, height);
+  }
+  for (double y = spacing; y < height; y += spacing) {
+    walls.emplace_back(0.0, y);
+    walls.emplace_back(width, y);
+  }
+  s.walls.resize(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    s.walls.position[w] = walls[w];
+    s.walls.kind[w] = ParticleKind::wall;
+  }
+  return s;
+}
+
+// Reference rates, with for each particle the sum of the magnitudes of its terms: the scale
+// against which round-off is judged.
+struct ReferenceRates {
+  std::vector<Vec<2>> acceleration, wall_force;
+  std::vector<double> density_rate;
+  std::vector<double> acceleration_scale, density_scale, wall_scale;
+};
+
+ReferenceRates reference_rates(const SimulationState<2>& s, const ModelParameters& model,
+                               const Vec<2>& body_force) {
+  const Kernel<2> kernel = make_kernel<2>(model.kernel, model.h);
+  const double support2 = model.support() * model.support();
+  const PressureTerm pressure;
+  const ArtificialViscosity artificial{model.alpha, model.c0, model.h};
+  const LaminarViscosity laminar{model.mu, model.h};
+  const ContinuityTerm continuity;
+  const DensityDiffusion diffusion{model.delta, model.h, model.c0, model.rho0};
+  const LennardJonesWall wall{model.wall_strength, model.wall_r0};
+  const auto& f = s.fluid;
+  const std::size_t n = f.size(), nw = s.walls.size();
+  ReferenceRates r;
+  r.acceleration.assign(n, body_force);
+  r.density_rate.assign(n, 0.0);
+  r.acceleration_scale.assign(n, body_force.norm());
+  r.density_scale.assign(n, 0.0);
+  r.wall_force.assign(nw, Vec<2>::Zero());
+  r.wall_scale.assign(nw, 0.0);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = 0; b < n; ++b) {
+      PairState<2> p;
+      p.r_ab = f.position[a] - f.position[b];
+      p.r2 = p.r_ab.squaredNorm();
+      if (b == a || p.r2 >= support2) continue;
+      p.v_ab = f.velocity[a] - f.velocity[b];
+      p.grad_w =
+          std::visit([&](const auto& k) { return k.gradient(p.r_ab, std::sqrt(p.r2)); }, kernel);
+      p.rho_a = f.density[a];
+      p.rho_b = f.density[b];
+      p.p_a = f.pressure[a];
+      p.p_b = f.pressure[b];
+      p.m_b = f.mass[b];
+      for (const Vec<2>& term :
+           {pressure.acceleration(p), artificial.acceleration(p), laminar.acceleration(p)}) {
+        r.acceleration[a] += term;
+        r.acceleration_scale[a] += term.norm();
+      }
+      double rate = continuity.density_rate(p);
+      if (model.density_diffusion)
+        rate += diffusion.density_rate(p, body_force, model.hydrostatic_correction);
+      r.density_rate[a] += rate;
+      r.density_scale[a] += std::abs(rate);
+    }
+    for (std::size_t w = 0; w < nw; ++w) {
+      const Vec<2> r_aw = f.position[a] - s.walls.position[w];
+      const Vec<2> push = wall.acceleration(r_aw, r_aw.squaredNorm());
+      r.acceleration[a] += push;
+      r.acceleration_scale[a] += push.norm();
+      r.wall_force[w] -= f.mass[a] * push;
+      r.wall_scale[w] += f.mass[a] * push.norm();
+    }
+  }
+  return r;
+}
+
+constexpr double kRoundOff = 1e-12;
+
+void expect_matches_reference(const SimulationState<2>& s, const ReferenceRates& r,
+                              const std::string& what) {
+  std::size_t wall_contacts = 0;
+  for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+    ASSERT_LE((s.fluid.acceleration[a] - r.acceleration[a]).norm(),
+              kRoundOff * r.acceleration_scale[a])
+        << what << ": acceleration of particle " << s.fluid.id[a];
+    ASSERT_LE(std::abs(s.fluid.density_rate[a] - r.density_rate[a]), kRoundOff * r.density_scale[a])
+        << what << ": density rate of particle " << s.fluid.id[a];
+  }
+  for (std::size_t w = 0; w < s.walls.size(); ++w) {
+    if (r.wall_scale[w] > 0.0) ++wall_contacts;
+    ASSERT_LE((s.walls.wall_force[w] - r.wall_force[w]).norm(), kRoundOff * r.wall_scale[w])
+        << what << ": force on wall particle " << w;
+  }
+  EXPECT_GT(wall_contacts, 20u) << what << ": the block should press on the walls";
+}
+
+TEST(OptimisedRates, MatchTheStraightforwardLoopsToRoundOff) {
+  for (const KernelType kernel : {KernelType::cubic_spline, KernelType::wendland_c2}) {
+    for (const bool diffusion : {false, true}) {
+      const ModelParameters model = block_model(kernel, diffusion);
+      SimulationState<2> s = block_with_walls(11, model);
+      const Vec<2> body_force(-0.8, -9.81);
+      CellList<2> fluid_cells, wall_cells;
+      fluid_cells.build(s.fluid.position, model.support(), Integrator<2>::fluid_cells_per_support);
+      RateEvaluator<2> rates(model);
+      wall_cells.build(s.walls.position, rates.wall_interaction_radius());
+      rates.build_neighbours(s.fluid, fluid_cells);
+      rates.evaluate_density_rate(s.fluid, body_force);
+      rates.evaluate_acceleration(s.fluid, s.walls, wall_cells, body_force);
+      const std::string what =
+          std::string(kernel == KernelType::cubic_spline ? "cubic" : "wendland") +
+          (diffusion ? " with diffusion" : "");
+      expect_matches_reference(s, reference_rates(s, model, body_force), what);
+
+      // Every pair within the support is listed once from each side.
+      std::uint64_t pairs = 0;
+      for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+        for (std::size_t b = 0; b < s.fluid.size(); ++b) {
+          pairs += b != a && (s.fluid.position[a] - s.fluid.position[b]).squaredNorm() <
+                                 model.support() * model.support();
+        }
+      }
+      EXPECT_EQ(rates.last_pair_count(), pairs) << what;
+    }
+  }
+}
+
+TEST(OptimisedRates, IntegratorRatesMatchTheReferenceAfterReorderingAndSteps) {
+  const ModelParameters model = block_model(KernelType::cubic_spline, true);
+  SimulationState<2> s = block_with_walls(12, model);
+  TimeStepControl control;
+  control.reorder_every = 3;  // reorders inside the steps below
+  BlowUpGuard<2> lenient;     // the random block is far from equilibrium; only the numerics count
+  lenient.max_density_deviation = 1.0;
+  Integrator<2> integrator(model, control, lenient);
+  const BodyForce<2> gravity(Vec<2>(0.0, -9.81),
+                             {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>()});
+  integrator.initialise(s, gravity);
+  for (int step = 0; step < 7; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
+  // initialise() evaluates both rates at the current state, as the reference does.
+  integrator.initialise(s, gravity);
+  expect_matches_reference(s, reference_rates(s, model, gravity.at(s.time)), "integrator");
+}
+
+TEST(OptimisedRates, ViscosityFreeModelsSkipTheTermsAndStillMatch) {
+  ModelParameters model = block_model(KernelType::cubic_spline, false);
+  model.alpha = 0.0;
+  model.mu = 0.0;
+  SimulationState<2> s = block_with_walls(13, model);
+  CellList<2> fluid_cells, wall_cells;
+  fluid_cells.build(s.fluid.position, model.support(), Integrator<2>::fluid_cells_per_support);
+  RateEvaluator<2> rates(model);
+  wall_cells.build(s.walls.position, rates.wall_interaction_radius());
+  rates.build_neighbours(s.fluid, fluid_cells);
+  rates.evaluate_density_rate(s.fluid, Vec<2>::Zero());
+  rates.evaluate_acceleration(s.fluid, s.walls, wall_cells, Vec<2>::Zero());
+  expect_matches_reference(s, reference_rates(s, model, Vec<2>::Zero()), "inviscid");
+}
+
+}  // namespace
+}  // namespace sloshsph
