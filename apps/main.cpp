@@ -23,7 +23,8 @@ usage:
   sloshsph bench [CASE.json] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
       Time N steps (default 100, after 200 settling steps) of a case (default
       cases/wingtank_80.json) with no output, on each thread count; print rates and peak memory.
-  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--out DIR] [--threads N]
+  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--skip A,B]
+                    [--out DIR] [--threads N]
       Run cases/validation (each at its resolutions: error against the analytic reference
       and wall time) and cases/stress (stability). Writes validation.csv, validation.md and
       error_vs_runtime.png to DIR (default runs/validate). --quick: coarsest resolution only,

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 namespace sloshsph::app {
 namespace {
@@ -31,6 +32,7 @@ struct ValidateArguments {
   fs::path cases = SLOSHSPH_CASES_DIR;
   fs::path out = "runs/validate";
   std::string only;
+  std::vector<std::string> skip;  // case names left out
   int threads = 0;
 };
 
@@ -62,6 +64,10 @@ ValidateArguments parse_arguments(const std::vector<std::string>& args) {
       a.out = value();
     } else if (args[i] == "--only") {
       a.only = value();
+    } else if (args[i] == "--skip") {
+      std::stringstream list(value());
+      std::string name;
+      while (std::getline(list, name, ',')) a.skip.push_back(name);
     } else if (args[i] == "--threads") {
       a.threads = std::stoi(value());
     } else {
@@ -143,7 +149,8 @@ int validate_command(const std::vector<std::string>& args) {
   for (const std::string suite : {"validation", "stress"}) {
     if (a.suite != "all" && a.suite != suite) continue;
     for (const auto& f : case_files(a.cases / suite)) {
-      if (a.only.empty() || f.stem().string().find(a.only) != std::string::npos) files.push_back(f);
+      const bool skipped = std::find(a.skip.begin(), a.skip.end(), f.stem().string()) != a.skip.end();
+      if (!skipped && (a.only.empty() || f.stem().string() == a.only)) files.push_back(f);
     }
   }
   if (files.empty()) {
@@ -227,6 +234,7 @@ int validate_command(const std::vector<std::string>& args) {
     for (const auto& name : order) {
       const auto& rows = by_case[name];
       if (rows.empty() || rows.front().suite != "validation") continue;
+      if (rows.size() < 2) continue;  // a quick run has one point per case: no curve
       viz::ErrorCurve curve{name, {}, {}};
       for (const auto& r : rows) {
         curve.wall_seconds.push_back(r.wall);

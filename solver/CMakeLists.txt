@@ -6,6 +6,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(sloshsph_solver
   src/analysis.cpp
   src/body_force.cpp
+  src/boundary.cpp
   src/case.cpp
   src/checkpoint.cpp
   src/config.cpp

@@ -116,13 +116,16 @@ void SkinPressureSampler::begin_phase(const PhaseSpec& phase, const SimulationSt
 
 void SkinPressureSampler::after_step(const SimulationState<2>& state, const Point2& body_force) {
   if (!recording_) return;
-  const auto& walls = state.walls;
   const double dt = state.dt;
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    const int s = walls.segment[w];
-    if (s < 0) continue;
-    // The fluid pushes the wall outwards: against the inward normal.
-    force_time_[static_cast<std::size_t>(s)] -= dt * walls.wall_force[w].dot(walls.normal[w]);
+  // Lennard-Jones wall particles and dummy boundary particles alike carry the force the fluid
+  // exerts on them; only one of the two sets has skin segments in a given case.
+  for (const ParticleSet<2>* walls : {&state.walls, &state.boundary}) {
+    for (std::size_t w = 0; w < walls->size(); ++w) {
+      const int s = walls->segment[w];
+      if (s < 0) continue;
+      // The fluid pushes the wall outwards: against the inward normal.
+      force_time_[static_cast<std::size_t>(s)] -= dt * walls->wall_force[w].dot(walls->normal[w]);
+    }
   }
   body_normal_time_ += dt * body_force.y();
   window_time_ += dt;

@@ -238,7 +238,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   }
   {
     ConfigNode walls = root.child("walls");
-    walls.choice("model", "lennard_jones", {"lennard_jones"});
+    const std::string wall_model = walls.choice("model", "lennard_jones", {"lennard_jones", "adami"});
+    spec.model.wall_model = wall_model == "adami" ? WallModel::adami : WallModel::lennard_jones;
     // Wall particles closer than r0 make the repulsive potential smooth along the wall, so fluid
     // sliding along it is not kicked by the bumps between wall particles.
     spec.wall_spacing = walls.number("spacing_over_dx", 0.25, Range::closed(0.05, 2.0)) * spec.model.dx;

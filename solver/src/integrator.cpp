@@ -8,7 +8,8 @@ namespace sloshsph {
 template <int Dim>
 Integrator<Dim>::Integrator(const ModelParameters& model, const TimeStepControl& control,
                             const BlowUpGuard<Dim>& guard)
-    : model_(model), control_(control), guard_(guard), eos_{model.rho0, model.c0}, rates_(model) {}
+    : model_(model), control_(control), guard_(guard), eos_{model.rho0, model.c0}, rates_(model),
+      boundary_(model, TaitEos{model.rho0, model.c0}) {}
 
 template <int Dim>
 void Integrator<Dim>::update_pressure(ParticleSet<Dim>& fluid) const {
@@ -45,8 +46,12 @@ void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Di
   update_pressure(state.fluid);
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
+  boundary_.index(state.boundary);
+  boundary_.extrapolate(state.boundary, state.fluid, fluid_cells_, b);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
+  boundary_.add_acceleration(state.fluid, state.boundary, fluid_cells_);
   rates_.evaluate_density_rate(state.fluid, b);
+  boundary_.add_density_rate(state.fluid, state.boundary);
   guard_.check(state);
 }
 
@@ -109,11 +114,15 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   }
   half_kick(state.fluid, 0.5 * dt);
   rates_.evaluate_density_rate(state.fluid, body_force.at(state.time + 0.5 * dt));
+  boundary_.add_density_rate(state.fluid, state.boundary);
   drift(state.fluid, dt);
   state.time += dt;
   state.step += 1;
   rebuild_neighbours(state);
-  rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, body_force.at(state.time));
+  const Vec<Dim> b = body_force.at(state.time);
+  boundary_.extrapolate(state.boundary, state.fluid, fluid_cells_, b);
+  rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
+  boundary_.add_acceleration(state.fluid, state.boundary, fluid_cells_);
   half_kick(state.fluid, 0.5 * dt);
   state.dt = dt;
   state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;

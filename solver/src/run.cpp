@@ -66,7 +66,14 @@ TankRun::TankRun(const CaseSpec& spec)
       segments_(skin_segments(spec.geometry)),
       scene_(describe_scene(spec)),
       integrator_(spec.model, spec.time, make_guard(spec)) {
-  place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
+  if (spec_.model.wall_model == WallModel::adami) {
+    // Enough layers that a fluid particle at the wall sees a full kernel support.
+    place_boundary_particles(spec_.geometry, spec_.model.dx, spec_.model.support() + 0.5 * spec_.model.dx,
+                             spec_.model.rho0, state_.boundary, segments_);
+    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_, /*include_outline=*/false);
+  } else {
+    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
+  }
   const Point2 up = spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
   place_fluid(spec_.geometry, spec_.fill, up, spec_.gravity, integrator_.eos(), state_.fluid);
 }

@@ -36,8 +36,8 @@ void add_wall_particle(ParticleSet<2>& walls, const Point2& x, const Point2& nor
 }  // namespace
 
 void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,
-                 std::vector<SkinSegment>& segments) {
-  const Polyline2& outline = geometry.outline;
+                 std::vector<SkinSegment>& segments, bool include_outline) {
+  const Polyline2& outline = include_outline ? geometry.outline : Polyline2{};
   const double orientation = polygon_area(outline) >= 0.0 ? 1.0 : -1.0;
   for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
     const Point2 a = outline[e];
@@ -72,6 +72,65 @@ void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& w
       for (int j = 0; j <= pieces - (last ? 0 : 1); ++j) {
         add_wall_particle(walls, a + (static_cast<double>(j) / pieces) * (b - a), Point2::Zero(), -1);
       }
+    }
+  }
+}
+
+void place_boundary_particles(const TankGeometry& geometry, double dx, double thickness,
+                              double rho0, ParticleSet<2>& walls,
+                              std::vector<SkinSegment>& segments) {
+  Point2 lower, upper;
+  geometry.bounds(lower, upper);
+  const Polyline2& outline = geometry.outline;
+  const double orientation = polygon_area(outline) >= 0.0 ? 1.0 : -1.0;
+  const long margin = static_cast<long>(std::ceil(thickness / dx)) + 1;
+  const long nx = static_cast<long>(std::ceil((upper.x() - lower.x()) / dx));
+  const long ny = static_cast<long>(std::ceil((upper.y() - lower.y()) / dx));
+  for (long j = -margin; j < ny + margin; ++j) {
+    for (long i = -margin; i < nx + margin; ++i) {
+      const Point2 p(lower.x() + (i + 0.5) * dx, lower.y() + (j + 0.5) * dx);
+      if (geometry.inside(p)) continue;
+      // Nearest outline edge: its distance decides membership, its normal the orientation.
+      double nearest = std::numeric_limits<double>::infinity();
+      std::size_t edge = 0;
+      for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
+        const double d = segment_distance(p, outline[e], outline[(e + 1) % n]);
+        if (d < nearest) nearest = d, edge = e;
+      }
+      if (nearest > thickness) continue;
+      const Point2 a = outline[edge], b = outline[(edge + 1) % outline.size()];
+      const Point2 along = (b - a).normalized();
+      const Point2 normal = orientation * Point2(-along.y(), along.x());
+      int segment = -1;
+      if (std::abs(normal.y()) > std::abs(normal.x())) {
+        const int c = geometry.compartment_of(
+            Point2(std::clamp(p.x(), geometry.stations.front(), geometry.stations.back()), p.y()));
+        if (c >= 0) segment = 2 * c + (normal.y() < 0.0 ? 0 : 1);
+      }
+      const std::size_t k = walls.size();
+      walls.resize(k + 1);
+      walls.position[k] = p;
+      walls.normal[k] = normal;
+      walls.kind[k] = ParticleKind::boundary;
+      walls.segment[k] = segment;
+      walls.mass[k] = rho0 * dx * dx;
+      walls.density[k] = rho0;
+      walls.id[k] = static_cast<std::int64_t>(k);
+    }
+  }
+  // Skin lengths: the outline length inside each compartment's stations, as measured by the
+  // pressure samplers (force per unit length).
+  for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
+    const Point2 a = outline[e], b = outline[(e + 1) % n];
+    const Point2 along = b - a;
+    const Point2 normal = orientation * Point2(-along.y(), along.x()).normalized();
+    if (!(std::abs(normal.y()) > std::abs(normal.x()))) continue;
+    for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
+      const double x0 = std::max(std::min(a.x(), b.x()), geometry.stations[c]);
+      const double x1 = std::min(std::max(a.x(), b.x()), geometry.stations[c + 1]);
+      if (x1 <= x0) continue;
+      const double fraction = (x1 - x0) / std::abs(along.x());
+      segments[2 * c + (normal.y() < 0.0 ? 0 : 1)].length += fraction * along.norm();
     }
   }
 }

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "sloshsph/body_force.hpp"
+#include "sloshsph/boundary.hpp"
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/guard.hpp"
@@ -69,6 +70,7 @@ class Integrator {
   std::size_t neighbours_particles_ = 0;
   bool neighbours_built_ = false;
   double damping_time_ = 0.0;
+  BoundaryModel<Dim> boundary_;  // Adami dummy particles; inert when the case has none
 };
 
 extern template class Integrator<2>;

@@ -4,7 +4,9 @@
 
 namespace sloshsph {
 
-enum class WallModel { lennard_jones };
+// lennard_jones: the reference method's repulsive wall lines; adami: dummy boundary particles
+// (Adami et al. 2012) on the outline, Lennard-Jones lines for the ribs.
+enum class WallModel { lennard_jones, adami };
 
 struct ModelParameters {
   KernelType kernel = KernelType::wendland_c2;

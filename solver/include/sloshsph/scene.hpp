@@ -26,7 +26,15 @@ std::vector<SkinSegment> skin_segments(const TankGeometry& geometry);
 // inward normal and its skin segment (outline edges facing mostly up or down are skins).
 // Adds each particle's share of wall length to its segment's length.
 void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,
-                 std::vector<SkinSegment>& segments);
+                 std::vector<SkinSegment>& segments, bool include_outline = true);
+
+// Dummy wall particles for the Adami et al. (2012) boundary: lattice points of spacing dx
+// (aligned with the fluid lattice) outside the outline polygon, within `thickness` of it, so
+// that every fluid particle near a wall sees a full kernel support. Each gets the inward
+// normal of its nearest outline edge and, on a skin, that skin's segment. Ribs stay
+// Lennard-Jones lines (they are thinner than the support).
+void place_boundary_particles(const TankGeometry& geometry, double dx, double thickness,
+                              double rho0, ParticleSet<2>& walls, std::vector<SkinSegment>& segments);
 
 struct Block {
   Point2 lower, upper;

@@ -9,7 +9,8 @@ namespace sloshsph {
 template <int Dim>
 struct SimulationState {
   ParticleSet<Dim> fluid;
-  ParticleSet<Dim> walls;
+  ParticleSet<Dim> walls;     // Lennard-Jones wall particles
+  ParticleSet<Dim> boundary;  // dummy boundary particles (Adami wall model); static, rebuilt from the case
   double time = 0.0;          // time on the current phase's clock
   std::uint64_t step = 0;     // steps taken in the whole run
   double dt = 0.0;            // the last step's dt

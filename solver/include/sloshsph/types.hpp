@@ -12,6 +12,8 @@ using Vec = Eigen::Matrix<double, Dim, 1>;
 
 using Index = std::uint32_t;
 
-enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1 };
+// wall: a Lennard-Jones wall particle on a wall line; boundary: a dummy particle of the
+// Adami et al. (2012) wall model, whose pressure is extrapolated from the fluid.
+enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1, boundary = 2 };
 
 }  // namespace sloshsph

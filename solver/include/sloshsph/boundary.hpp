@@ -1,0 +1,44 @@
+#pragma once
+// The second wall model: dummy boundary particles (Adami, Hu & Adams 2012) in layers outside
+// the tank outline. Each step their pressure is extrapolated from the fluid (a Shepard sum
+// plus the hydrostatic part of the body force), and they enter the fluid's continuity and
+// pressure sums like fluid neighbours. Free-slip: they take no part in the viscous terms.
+// Their pressure field is smooth, so skin pressures come out less noisy than from the
+// Lennard-Jones force.
+#include "sloshsph/cell_list.hpp"
+#include "sloshsph/eos.hpp"
+#include "sloshsph/model.hpp"
+#include "sloshsph/particles.hpp"
+
+namespace sloshsph {
+
+template <int Dim>
+class BoundaryModel {
+ public:
+  BoundaryModel(const ModelParameters& model, const TaitEos& eos) : model_(model), eos_(eos) {}
+
+  // The boundary never moves: its grid is built once.
+  void index(const ParticleSet<Dim>& boundary);
+  bool empty() const { return empty_; }
+
+  // Boundary pressure and density from the fluid around each boundary particle.
+  void extrapolate(ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
+                   const CellList<Dim>& fluid_cells, const Vec<Dim>& body_force) const;
+  // Adds the boundary's share of each fluid particle's continuity sum.
+  void add_density_rate(ParticleSet<Dim>& fluid, const ParticleSet<Dim>& boundary) const;
+  // Adds the boundary's pressure force to each fluid particle, and stores the reaction on
+  // every boundary particle in boundary.wall_force.
+  void add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
+                        const CellList<Dim>& fluid_cells) const;
+
+ private:
+  ModelParameters model_;
+  TaitEos eos_;
+  CellList<Dim> cells_;
+  bool empty_ = true;
+};
+
+extern template class BoundaryModel<2>;
+extern template class BoundaryModel<3>;
+
+}  // namespace sloshsph
