@@ -96,7 +96,7 @@ int bench_command(const std::vector<std::string>& args) {
     std::printf("bench %s: %zu fluid + %zu wall particles, dx = %g m, h = %g m\n",
                 spec.name.c_str(), fluid, run.state().walls.size(), spec.model.dx, spec.model.h);
     const auto settle_start = Clock::now();
-    run.run({}, arguments.settle_steps);
+    if (arguments.settle_steps > 0) run.run({}, arguments.settle_steps);  // 0 would mean no limit
     std::printf("settled %llu steps in %.2f s (threads %d)\n",
                 static_cast<unsigned long long>(arguments.settle_steps),
                 std::chrono::duration<double>(Clock::now() - settle_start).count(),
