@@ -70,7 +70,8 @@ void print_summary(const TankRun& run, const Json& summary) {
               static_cast<unsigned long long>(run.state().step), run.state().min_dt);
   std::printf("  wall time                %.2f s\n", summary["wall_seconds"].get<double>());
   std::printf("  particle-steps per s     %.3e\n", summary["particle_steps_per_second"].get<double>());
-  std::printf("  largest |rho/rho0 - 1|   %.4f %%\n", 100.0 * run.state().max_compression);
+  std::printf("  largest |rho/rho0 - 1|   %.4f %%%s\n", 100.0 * run.state().max_compression,
+              run.state().max_compression > 0.01 ? "  (over 1 %: impacts reach v / c0; raise c0 for less)" : "");
   const double mach = run.state().max_speed / run.spec().model.c0;
   std::printf("  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
               mach > 0.1 ? "  (over 0.1 c0: raise sound_speed.expected_max_speed)" : "");
@@ -101,7 +102,6 @@ void print_summary(const TankRun& run, const Json& summary) {
   }
 }
 
-}  // namespace
 // The command line that continues an interrupted run from its checkpoint.
 std::string continue_command(const RunArguments& a, const std::filesystem::path& out,
                              const std::filesystem::path& checkpoint) {
@@ -111,6 +111,7 @@ std::string continue_command(const RunArguments& a, const std::filesystem::path&
   return line + " --from " + checkpoint.string();
 }
 
+}  // namespace
 
 int run_command(const std::vector<std::string>& args) {
   RunArguments arguments;
@@ -155,7 +156,6 @@ int run_command(const std::vector<std::string>& args) {
 #ifdef SLOSHSPH_HAVE_VIZ
     for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
 #endif
-    ProgressPrinter printer(spec.output.log_interval);
     if (arguments.from) {
       try {
         run.restore(read_checkpoint(*arguments.from));
@@ -170,9 +170,10 @@ int run_command(const std::vector<std::string>& args) {
     }
     if (spec.output.checkpoints) run.set_checkpoint_plan({out, spec.output.checkpoint_every});
     run.set_stop_flag(&install_stop_signal_handlers());
+    ProgressPrinter printer(spec.output.log_interval);
     int status = 0;
-    try {
     bool finished = false;
+    try {
       finished = run.run([&](const ProgressInfo& info) { printer(info); });
     } catch (const BlowUp& e) {
       printer.finish();
@@ -180,10 +181,10 @@ int run_command(const std::vector<std::string>& args) {
       status = 3;
     }
     printer.finish();
-    Json summary = run.summary();
     const int signal = received_stop_signal();
     const bool interrupted = status == 0 && !finished && signal != 0;
     if (interrupted) status = exit_status_for_signal(signal);
+    Json summary = run.summary();
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
     write_json(out / "summary.json", summary);
     print_summary(run, summary);
@@ -192,7 +193,6 @@ int run_command(const std::vector<std::string>& args) {
     for (const auto& line : viz_plan.finish_run(out)) std::printf("  %s\n", line.c_str());
 #endif
     std::printf("  outputs in %s\n", out.string().c_str());
-    return status;
     if (interrupted) {
       const auto& checkpoint = run.last_checkpoint();
       if (checkpoint.empty()) {
@@ -205,6 +205,7 @@ int run_command(const std::vector<std::string>& args) {
                      continue_command(arguments, out, checkpoint).c_str());
       }
     }
+    return status;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

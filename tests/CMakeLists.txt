@@ -14,7 +14,8 @@ add_executable(solver_tests
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
 target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+# One thread per test: ctest runs tests side by side, and oversubscribed OpenMP threads spin.
+gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 if(TARGET sloshsph_viz AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viz/CMakeLists.txt)
   add_subdirectory(viz)
@@ -27,7 +28,7 @@ target_link_libraries(app_tests PRIVATE nlohmann_json::nlohmann_json sloshsph_wa
 target_compile_definitions(app_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SLOSHSPH_BINARY="$<TARGET_FILE:sloshsph>")
 add_dependencies(app_tests sloshsph)
-gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Quick validation (coarsest resolutions, each error under its case's bound) and the shortened
 # stress suite, through the command line as users run them.
@@ -43,4 +44,4 @@ add_test(NAME validate_quick_known_failure_lj_density_diffusion
 set_tests_properties(validate_quick_known_failure_lj_density_diffusion PROPERTIES WILL_FAIL TRUE TIMEOUT 600)
 add_test(NAME stress_quick
   COMMAND sloshsph validate --quick --suite stress --out ${CMAKE_CURRENT_BINARY_DIR}/stress_quick)
-set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRONMENT "OMP_NUM_THREADS=2")
+set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRONMENT "OMP_NUM_THREADS=1")

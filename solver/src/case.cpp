@@ -267,6 +267,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     // Far past the weakly-compressible regime (slams reach about v / c0): beyond this the run
     // no longer means anything. Compression over 1 % is reported, not fatal.
     spec.max_density_deviation = guard.number("max_density_deviation", 0.10, Range::positive());
+    spec.max_density_deficit = guard.number("max_density_deficit", 0.30, Range::positive());
     spec.domain_margin = guard.number("domain_margin_over_h", 4.0, Range::non_negative()) * spec.model.h;
     guard.finish();
   }

@@ -15,13 +15,14 @@ void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
 #pragma omp parallel for schedule(static) reduction(max : worst, fastest2) reduction(|| : bad)
   for (std::size_t i = 0; i < n; ++i) {
     fastest2 = std::max(fastest2, f.velocity[i].squaredNorm());
-    const double deviation = std::abs(f.density[i] / rho0 - 1.0);
+    const double relative = f.density[i] / rho0 - 1.0;
+    const double deviation = std::abs(relative);
     worst = std::max(worst, deviation);
     const bool finite = f.position[i].allFinite() && f.velocity[i].allFinite() &&
                         std::isfinite(f.density[i]);
     const bool inside = (f.position[i].array() >= domain_lower.array()).all() &&
                         (f.position[i].array() <= domain_upper.array()).all();
-    bad = bad || !finite || !inside || !(deviation <= max_density_deviation);
+    bad = bad || !finite || !inside || !density_within_bounds(relative);
   }
   state.max_compression = std::max(state.max_compression, worst);
   state.max_speed = std::max(state.max_speed, std::sqrt(fastest2));
@@ -40,9 +41,11 @@ void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
     } else if (!((f.position[i].array() >= domain_lower.array()).all() &&
                  (f.position[i].array() <= domain_upper.array()).all())) {
       s << "left the domain at position (" << f.position[i].transpose() << ")";
-    } else if (!(std::abs(f.density[i] / rho0 - 1.0) <= max_density_deviation)) {
-      s << "has density " << f.density[i] << " kg/m^3, |rho/rho0 - 1| = "
-        << std::abs(f.density[i] / rho0 - 1.0) << " over the bound " << max_density_deviation;
+    } else if (!density_within_bounds(f.density[i] / rho0 - 1.0)) {
+      const double relative = f.density[i] / rho0 - 1.0;
+      s << "has density " << f.density[i] << " kg/m^3, rho/rho0 - 1 = " << relative << ", past the "
+        << (relative > 0 ? "compression" : "expansion") << " bound "
+        << (relative > 0 ? max_density_deviation : max_density_deficit);
     } else {
       continue;
     }

@@ -48,6 +48,7 @@ BlowUpGuard<2> make_guard(const CaseSpec& spec) {
   BlowUpGuard<2> guard;
   guard.rho0 = spec.model.rho0;
   guard.max_density_deviation = spec.max_density_deviation;
+  guard.max_density_deficit = spec.max_density_deficit;
   Point2 lower, upper;
   spec.geometry.bounds(lower, upper);
   guard.domain_lower = lower - Point2::Constant(spec.domain_margin);
@@ -183,7 +184,10 @@ void TankRun::restore(const RunSnapshot& s) {
     for (const auto& p : problems) what += "\n  " + p;
     throw CheckpointError(what);
   }
+  // The dummy boundary is static and rebuilt from the case; checkpoints do not carry it.
+  ParticleSet<2> boundary = std::move(state_.boundary);
   state_ = s.state;
+  state_.boundary = std::move(boundary);
   phase_index_ = s.phase_index;
   phase_started_ = s.phase_started;
   reports_ = s.reports;
@@ -255,40 +259,47 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
   };
 
   run_started_ = start;
-  if (phase_started_ && !observers_begun_) {  // continuing a phase from a checkpoint
-    for (auto& o : observers_) o.observer->begin(scene_);
-    observers_begun_ = true;
-  }
   bool finished = true;
   bool stopped_by_flag = false;
-  while (phase_index_ < spec_.phases.size()) {
-    if (!phase_started_) begin_phase();
-    const PhaseSpec& phase = spec_.phases[phase_index_];
-    while (state_.time < phase.duration * (1.0 - 1e-12)) {
-      stopped_by_flag = stop_flag_ && stop_flag_->load();
-      if (stopped_by_flag || (max_steps && steps_run_ - first_step >= max_steps)) {
-        finished = false;
-        break;
-      }
-      double dt = integrator_.stable_dt(state_);
-      const double left = phase.duration - state_.time;
-      // Take the last step of a phase exactly to its end; avoid a sliver of a step before it.
-      if (dt >= left || left < 1.5 * dt) dt = dt >= left ? left : 0.5 * left;
-      integrator_.step(state_, body_force_, dt);
-      ++steps_run_;
-      const Point2 b = body_force_.at(state_.time);
-      for (auto& a : analyzers_) a->after_step(state_, b);
-      notify_observers(false);
-      if (checkpoint_plan_.every > 0.0 && state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
-          state_.time < phase.duration * (1.0 - 1e-12)) {  // the phase end writes its own
-        next_checkpoint_time_ += checkpoint_plan_.every *
-                                 std::max(1.0, std::floor((state_.time - next_checkpoint_time_) / checkpoint_plan_.every + 1.0));
-        checkpoint_to("checkpoint.h5");
-      }
-      report();
+  try {
+    if (phase_started_ && !observers_begun_) {  // continuing a phase from a checkpoint
+      for (auto& o : observers_) o.observer->begin(scene_);
+      observers_begun_ = true;
     }
-    if (!finished) break;
-    end_phase();
+    while (phase_index_ < spec_.phases.size()) {
+      if (!phase_started_) begin_phase();
+      const PhaseSpec& phase = spec_.phases[phase_index_];
+      while (state_.time < phase.duration * (1.0 - 1e-12)) {
+        stopped_by_flag = stop_flag_ && stop_flag_->load();
+        if (stopped_by_flag || (max_steps && steps_run_ - first_step >= max_steps)) {
+          finished = false;
+          break;
+        }
+        double dt = integrator_.stable_dt(state_);
+        const double left = phase.duration - state_.time;
+        // Take the last step of a phase exactly to its end; avoid a sliver of a step before it.
+        if (dt >= left || left < 1.5 * dt) dt = dt >= left ? left : 0.5 * left;
+        integrator_.step(state_, body_force_, dt);
+        ++steps_run_;
+        const Point2 b = body_force_.at(state_.time);
+        for (auto& a : analyzers_) a->after_step(state_, b);
+        notify_observers(false);
+        if (checkpoint_plan_.every > 0.0 && state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
+            state_.time < phase.duration * (1.0 - 1e-12)) {  // the phase end writes its own
+          next_checkpoint_time_ += checkpoint_plan_.every *
+                                   std::max(1.0, std::floor((state_.time - next_checkpoint_time_) / checkpoint_plan_.every + 1.0));
+          checkpoint_to("checkpoint.h5");
+        }
+        report();
+      }
+      if (!finished) break;
+      end_phase();
+    }
+  } catch (...) {
+    // A blow-up ends the run here; its wall time still counts in the summary.
+    wall_seconds_ += std::chrono::duration<double>(Clock::now() - start).count();
+    run_started_.reset();
+    throw;
   }
   report();
   wall_seconds_ += std::chrono::duration<double>(Clock::now() - start).count();

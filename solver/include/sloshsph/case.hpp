@@ -64,6 +64,7 @@ struct CaseSpec {
   ModelParameters model;
   TimeStepControl time;
   double max_density_deviation = 0.10;
+  double max_density_deficit = 0.30;
   double domain_margin = 0.0;
   std::vector<PhaseSpec> phases;
   OutputSpec output;
