@@ -7,7 +7,9 @@
 #include "sloshsph/case.hpp"
 
 #ifdef SLOSHSPH_HAVE_VIZ
+#include "sloshsph/viz/offscreen_context.hpp"
 #include "sloshsph/viz/output_plan.hpp"
+#include "sloshsph/viz/plots.hpp"
 #endif
 
 #include <fcntl.h>
@@ -238,6 +240,32 @@ void write_outputs(const fs::path& out, const std::string& case_file,
           << ',' << r.fill_at_gust_start << '\n';
     }
   }
+#ifdef SLOSHSPH_HAVE_VIZ
+  // Peak |pressure| of either skin against fill level, one curve per compartment.
+  try {
+    std::map<std::string, std::map<double, double>> peaks;
+    for (const auto& r : rows) {
+      double& peak = peaks[r.compartment][std::stod(r.fill)];
+      peak = std::max(peak, std::abs(r.peak));
+    }
+    std::vector<viz::Curve> curves;
+    for (const auto& [compartment, by_fill] : peaks) {
+      viz::Curve curve{compartment, {}, {}};
+      for (const auto& [fill, peak] : by_fill) {
+        curve.x.push_back(fill);
+        curve.y.push_back(peak);
+      }
+      curves.push_back(curve);
+    }
+    if (!curves.empty()) {
+      viz::OffscreenContext context(1200, 800);
+      viz::plot_curves(context, curves, {"Peak skin pressure against fill level", "fill fraction", "peak |pressure| [Pa]"},
+                       out / "sweep_peaks.png");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: sweep_peaks.png not drawn: %s\n", e.what());
+  }
+#endif
   const SweepRow* worst = nullptr;
   for (const auto& r : rows) {
     if (!worst || std::abs(r.peak) > std::abs(worst->peak)) worst = &r;

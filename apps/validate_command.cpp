@@ -230,15 +230,15 @@ int validate_command(const std::vector<std::string>& args) {
   }
 #ifdef SLOSHSPH_HAVE_VIZ
   try {
-    std::vector<viz::ErrorCurve> curves;
+    std::vector<viz::Curve> curves;
     for (const auto& name : order) {
       const auto& rows = by_case[name];
       if (rows.empty() || rows.front().suite != "validation") continue;
       if (rows.size() < 2) continue;  // a quick run has one point per case: no curve
-      viz::ErrorCurve curve{name, {}, {}};
+      viz::Curve curve{name, {}, {}};
       for (const auto& r : rows) {
-        curve.wall_seconds.push_back(r.wall);
-        curve.error.push_back(r.outcome.error);
+        curve.x.push_back(r.wall);
+        curve.y.push_back(r.outcome.error);
       }
       curves.push_back(curve);
     }

@@ -241,9 +241,9 @@ void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
   render_scene(context, chart, size, png);
 }
 
-void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCurve>& curves,
-                           const std::filesystem::path& png, PlotSize size) {
-  // Ten categorical colours, one per case (wrapping beyond ten).
+void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, const CurveChart& style,
+                 const std::filesystem::path& png, PlotSize size) {
+  // Ten categorical colours, one per curve (wrapping beyond ten).
   static constexpr unsigned char palette[10][3] = {
       {31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
       {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
@@ -253,15 +253,17 @@ void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCur
   for (const auto& curve : curves) {
     vtkNew<vtkTable> table;
     vtkNew<vtkDoubleArray> x, y;
-    x->SetName("wall time [s]");
+    x->SetName(style.x_title.c_str());
     y->SetName(curve.name.c_str());
-    for (std::size_t i = 0; i < curve.error.size(); ++i) {
-      // Log axes cannot show zero or NaN errors; such points are left out.
-      if (!(curve.error[i] > 0.0) || !(curve.wall_seconds[i] > 0.0)) continue;
-      x->InsertNextValue(curve.wall_seconds[i]);
-      y->InsertNextValue(curve.error[i]);
+    for (std::size_t i = 0; i < curve.y.size() && i < curve.x.size(); ++i) {
+      // Log axes cannot show zero, negative or NaN values; such points are left out.
+      const bool drawable = std::isfinite(curve.x[i]) && std::isfinite(curve.y[i]) &&
+                            (!style.log_x || curve.x[i] > 0.0) && (!style.log_y || curve.y[i] > 0.0);
+      if (!drawable) continue;
+      x->InsertNextValue(curve.x[i]);
+      y->InsertNextValue(curve.y[i]);
     }
-    if (x->GetNumberOfTuples() == 0) continue;
+    if (x->GetNumberOfTuples() < 2) continue;  // a line needs two points
     table->AddColumn(x);
     table->AddColumn(y);
     vtkPlot* line = chart->AddPlot(vtkChart::LINE);
@@ -270,19 +272,26 @@ void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCur
     line->SetColor(c[0], c[1], c[2], 255);
     line->SetWidth(2.0);
   }
-  chart->GetAxis(vtkAxis::LEFT)->SetLogScale(true);
-  chart->GetAxis(vtkAxis::BOTTOM)->SetLogScale(true);
-  chart->GetAxis(vtkAxis::LEFT)->SetTitle("error norm");
-  chart->GetAxis(vtkAxis::BOTTOM)->SetTitle("wall time [s]");
-  style_text(chart->GetAxis(vtkAxis::LEFT)->GetTitleProperties(), font);
-  style_text(chart->GetAxis(vtkAxis::BOTTOM)->GetTitleProperties(), font);
-  style_text(chart->GetAxis(vtkAxis::LEFT)->GetLabelProperties(), font);
-  style_text(chart->GetAxis(vtkAxis::BOTTOM)->GetLabelProperties(), font);
-  chart->SetTitle("Error against run time");
+  vtkAxis* left = chart->GetAxis(vtkAxis::LEFT);
+  vtkAxis* bottom = chart->GetAxis(vtkAxis::BOTTOM);
+  left->SetLogScale(style.log_y);
+  bottom->SetLogScale(style.log_x);
+  left->SetTitle(style.y_title);
+  bottom->SetTitle(style.x_title);
+  for (vtkAxis* axis : {left, bottom}) {
+    style_text(axis->GetTitleProperties(), font);
+    style_text(axis->GetLabelProperties(), font);
+  }
+  chart->SetTitle(style.title);
   style_text(chart->GetTitleProperties(), font + 2);
   chart->SetShowLegend(true);
   style_text(chart->GetLegend()->GetLabelProperties(), font);
   render_scene(context, chart, size, png);
+}
+
+void plot_error_vs_runtime(OffscreenContext& context, const std::vector<Curve>& curves,
+                           const std::filesystem::path& png, PlotSize size) {
+  plot_curves(context, curves, {"Error against run time", "wall time [s]", "error norm", true, true}, png, size);
 }
 
 }  // namespace sloshsph::viz

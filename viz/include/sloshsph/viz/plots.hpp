@@ -33,13 +33,21 @@ void plot_pressure_histories(OffscreenContext& context, const CsvTable& table,
 void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
                          const std::filesystem::path& png, PlotSize size = {1200, 600});
 
-// One curve per validation case: error norm against wall time, both axes logarithmic.
-struct ErrorCurve {
+// Named x-y curves on one chart, e.g. one per validation case or per compartment.
+struct Curve {
   std::string name;
-  std::vector<double> wall_seconds;
-  std::vector<double> error;
+  std::vector<double> x;
+  std::vector<double> y;
 };
-void plot_error_vs_runtime(OffscreenContext& context, const std::vector<ErrorCurve>& curves,
+struct CurveChart {
+  std::string title, x_title, y_title;
+  bool log_x = false, log_y = false;
+};
+void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, const CurveChart& chart,
+                 const std::filesystem::path& png, PlotSize size = {1200, 800});
+
+// Validation: error norm against wall time, both axes logarithmic (x = wall s, y = error).
+void plot_error_vs_runtime(OffscreenContext& context, const std::vector<Curve>& curves,
                            const std::filesystem::path& png, PlotSize size = {1200, 800});
 
 }  // namespace sloshsph::viz
