@@ -3,6 +3,9 @@
 #include "sloshsph/case.hpp"
 #include "sloshsph/run.hpp"
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -19,9 +22,12 @@ inline Json load_case(const std::string& relative, const std::vector<std::string
 
 inline CaseSpec parse(const Json& d) { return parse_case(d, source_dir() / "cases"); }
 
-// A fresh, empty output folder per test.
+// A fresh, empty output folder per test. The test's name and the process id keep tests that
+// ctest runs side by side (one process each) out of each other's folders.
 inline std::filesystem::path scratch_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("sloshsph_test_" + name);
+  const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string unique = name + "_" + (test ? std::string(test->name()) : "") + "_" + std::to_string(getpid());
+  const auto dir = std::filesystem::temp_directory_path() / ("sloshsph_test_" + unique);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
