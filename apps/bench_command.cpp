@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/run.hpp"
@@ -38,30 +39,22 @@ std::vector<int> parse_thread_list(const std::string& text) {
 
 BenchArguments parse_arguments(const std::vector<std::string>& args) {
   BenchArguments a;
-  bool case_given = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& arg = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
-      return args[++i];
-    };
+  std::string case_file;
+  for (ArgumentCursor c(args); c.next();) {
+    const std::string& arg = c.current();
     if (arg == "--set") {
-      a.overrides.push_back(value());
+      a.overrides.push_back(c.value());
     } else if (arg == "--steps") {
-      a.steps = std::stoull(value());
+      a.steps = std::stoull(c.value());
     } else if (arg == "--settle") {
-      a.settle_steps = std::stoull(value());
+      a.settle_steps = std::stoull(c.value());
     } else if (arg == "--threads") {
-      a.threads = parse_thread_list(value());
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw ConfigError(arg, "unknown option (see sloshsph --help)");
-    } else if (!case_given) {
-      a.case_file = arg;
-      case_given = true;
+      a.threads = parse_thread_list(c.value());
     } else {
-      throw ConfigError(arg, "only one case file expected");
+      c.take_positional(case_file);
     }
   }
+  if (!case_file.empty()) a.case_file = case_file;
   if (a.steps == 0) throw ConfigError("--steps", "must be at least 1");
   return a;
 }

@@ -1,4 +1,5 @@
 // `sloshsph run`: validate the case, build the run, attach what the case asks for, run it.
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 #include "signals.hpp"
@@ -32,26 +33,18 @@ struct RunArguments {
 
 RunArguments parse_arguments(const std::vector<std::string>& args) {
   RunArguments a;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& arg = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
-      return args[++i];
-    };
+  for (ArgumentCursor c(args); c.next();) {
+    const std::string& arg = c.current();
     if (arg == "--out") {
-      a.out = value();
+      a.out = c.value();
     } else if (arg == "--from") {
-      a.from = value();
+      a.from = c.value();
     } else if (arg == "--set") {
-      a.overrides.push_back(value());
+      a.overrides.push_back(c.value());
     } else if (arg == "--threads") {
-      a.threads = std::stoi(value());
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw ConfigError(arg, "unknown option (see sloshsph --help)");
-    } else if (a.case_file.empty()) {
-      a.case_file = arg;
+      a.threads = std::stoi(c.value());
     } else {
-      throw ConfigError(arg, "only one case file expected");
+      c.take_positional(a.case_file);
     }
   }
   if (a.case_file.empty()) throw ConfigError("run", "expects a case file: sloshsph run CASE.json");

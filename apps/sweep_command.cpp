@@ -2,6 +2,7 @@
 // folder, several at once if asked; then the peak skin pressures of all levels in sweep.csv and
 // the worst case in sweep.md. Levels whose summary says finished are skipped and levels with a
 // checkpoint continue from it, so running the same command again resumes an interrupted sweep.
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "signals.hpp"
 #include "sloshsph/case.hpp"
@@ -45,29 +46,21 @@ struct SweepArguments {
 
 SweepArguments parse_arguments(const std::vector<std::string>& args) {
   SweepArguments a;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& arg = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw ConfigError(arg, "expects a value");
-      return args[++i];
-    };
+  for (ArgumentCursor c(args); c.next();) {
+    const std::string& arg = c.current();
     if (arg == "--fill") {
-      a.fill_list = value();
+      a.fill_list = c.value();
     } else if (arg == "--out") {
-      a.out = value();
+      a.out = c.value();
     } else if (arg == "--set") {
-      a.overrides.push_back(value());
+      a.overrides.push_back(c.value());
     } else if (arg == "--jobs") {
-      a.jobs = std::stoi(value());
+      a.jobs = std::stoi(c.value());
       if (a.jobs < 1) throw ConfigError(arg, "expects at least 1");
     } else if (arg == "--threads") {
-      a.threads = std::stoi(value());
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw ConfigError(arg, "unknown option (see sloshsph --help)");
-    } else if (a.case_file.empty()) {
-      a.case_file = arg;
+      a.threads = std::stoi(c.value());
     } else {
-      throw ConfigError(arg, "only one case file expected");
+      c.take_positional(a.case_file);
     }
   }
   if (a.case_file.empty() || a.fill_list.empty()) {

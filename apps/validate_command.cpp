@@ -1,5 +1,6 @@
 // `sloshsph validate`: runs the validation cases at several resolutions (error against an
 // analytic reference and wall time) and the stress cases (stability), and reports both.
+#include "arguments.hpp"
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/guard.hpp"
@@ -46,32 +47,30 @@ struct Row {
 
 ValidateArguments parse_arguments(const std::vector<std::string>& args) {
   ValidateArguments a;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw ConfigError(args[i], "expects a value");
-      return args[++i];
-    };
-    if (args[i] == "--quick") {
+  for (ArgumentCursor c(args); c.next();) {
+    const std::string& arg = c.current();
+    auto value = [&]() -> const std::string& { return c.value(); };
+    if (arg == "--quick") {
       a.quick = true;
-    } else if (args[i] == "--suite") {
+    } else if (arg == "--suite") {
       a.suite = value();
       if (a.suite != "all" && a.suite != "validation" && a.suite != "stress") {
         throw ConfigError("--suite", "expected all, validation or stress");
       }
-    } else if (args[i] == "--cases") {
+    } else if (arg == "--cases") {
       a.cases = value();
-    } else if (args[i] == "--out") {
+    } else if (arg == "--out") {
       a.out = value();
-    } else if (args[i] == "--only") {
+    } else if (arg == "--only") {
       a.only = value();
-    } else if (args[i] == "--skip") {
+    } else if (arg == "--skip") {
       std::stringstream list(value());
       std::string name;
       while (std::getline(list, name, ',')) a.skip.push_back(name);
-    } else if (args[i] == "--threads") {
+    } else if (arg == "--threads") {
       a.threads = std::stoi(value());
     } else {
-      throw ConfigError(args[i], "unknown option (see sloshsph --help)");
+      throw ConfigError(arg, "unknown option (see sloshsph --help)");
     }
   }
   return a;
