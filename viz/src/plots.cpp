@@ -291,7 +291,18 @@ void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, co
 
 void plot_error_vs_runtime(OffscreenContext& context, const std::vector<Curve>& curves,
                            const std::filesystem::path& png, PlotSize size) {
-  plot_curves(context, curves, {"Error against run time", "wall time [s]", "error norm", true, true}, png, size);
+  // Decades on linear axes: VTK 9.1's chart log scale drew no lines for these data.
+  std::vector<Curve> decades;
+  for (const auto& curve : curves) {
+    Curve d{curve.name, {}, {}};
+    for (std::size_t i = 0; i < curve.x.size() && i < curve.y.size(); ++i) {
+      if (!(curve.x[i] > 0.0) || !(curve.y[i] > 0.0)) continue;
+      d.x.push_back(std::log10(curve.x[i]));
+      d.y.push_back(std::log10(curve.y[i]));
+    }
+    decades.push_back(d);
+  }
+  plot_curves(context, decades, {"Error against run time", "log10 wall time [s]", "log10 error norm"}, png, size);
 }
 
 }  // namespace sloshsph::viz
