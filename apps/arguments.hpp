@@ -22,7 +22,8 @@ class ArgumentCursor {
   // looks like an option is unknown, and a second word is one too many.
   void take_positional(std::string& target) const {
     const std::string& arg = current();
-    if (!arg.empty() && arg[0] == '-') throw ConfigError(arg, "unknown option (see sloshsph --help)");
+    if (!arg.empty() && arg[0] == '-')
+      throw ConfigError(arg, "unknown option (see sloshsph --help)");
     if (!target.empty()) throw ConfigError(arg, "only one case file expected");
     target = arg;
   }

@@ -1,10 +1,10 @@
 // sloshsph command line: thin dispatch to the subcommands.
-#include "commands.hpp"
-
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include "commands.hpp"
 
 namespace {
 

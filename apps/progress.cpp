@@ -27,10 +27,12 @@ void ProgressPrinter::operator()(const ProgressInfo& info) {
   if (info.wall_seconds - last_print_ < interval_) return;
   last_print_ = info.wall_seconds;
   char line[256];
-  std::snprintf(line, sizeof line, "[%s %zu/%zu] t = %.4f / %.3f s  step %llu  %.0f steps/s  elapsed %s  ETA %s",
-                info.phase.c_str(), info.phase_index + 1, info.phase_count, info.time, info.duration,
-                static_cast<unsigned long long>(info.step), info.steps_per_second,
-                format_duration(info.wall_seconds).c_str(), format_duration(info.eta_seconds).c_str());
+  std::snprintf(line, sizeof line,
+                "[%s %zu/%zu] t = %.4f / %.3f s  step %llu  %.0f steps/s  elapsed %s  ETA %s",
+                info.phase.c_str(), info.phase_index + 1, info.phase_count, info.time,
+                info.duration, static_cast<unsigned long long>(info.step), info.steps_per_second,
+                format_duration(info.wall_seconds).c_str(),
+                format_duration(info.eta_seconds).c_str());
   if (terminal_) {
     std::fprintf(stderr, "\r%s\033[K", line);
     dirty_ = true;

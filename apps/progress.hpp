@@ -1,8 +1,8 @@
 #pragma once
 // Progress on stderr: one updating line on a terminal, periodic log lines otherwise.
-#include "sloshsph/run.hpp"
-
 #include <chrono>
+
+#include "sloshsph/run.hpp"
 
 namespace sloshsph::app {
 

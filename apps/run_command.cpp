@@ -58,13 +58,17 @@ void write_json(const std::filesystem::path& file, const Json& value) {
 
 void print_summary(const TankRun& run, const Json& summary) {
   std::printf("\nsummary of %s\n", run.spec().name.c_str());
-  std::printf("  fluid particles          %zu (walls %zu)\n", run.state().fluid.size(), run.state().walls.size());
+  std::printf("  fluid particles          %zu (walls %zu)\n", run.state().fluid.size(),
+              run.state().walls.size());
   std::printf("  steps                    %llu, smallest dt %.3e s\n",
               static_cast<unsigned long long>(run.state().step), run.state().min_dt);
   std::printf("  wall time                %.2f s\n", summary["wall_seconds"].get<double>());
-  std::printf("  particle-steps per s     %.3e\n", summary["particle_steps_per_second"].get<double>());
+  std::printf("  particle-steps per s     %.3e\n",
+              summary["particle_steps_per_second"].get<double>());
   std::printf("  largest |rho/rho0 - 1|   %.4f %%%s\n", 100.0 * run.state().max_compression,
-              run.state().max_compression > 0.01 ? "  (over 1 %: impacts reach v / c0; raise c0 for less)" : "");
+              run.state().max_compression > 0.01
+                  ? "  (over 1 %: impacts reach v / c0; raise c0 for less)"
+                  : "");
   const double mach = run.state().max_speed / run.spec().model.c0;
   std::printf("  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
               mach > 0.1 ? "  (over 0.1 c0: raise sound_speed.expected_max_speed)" : "");
@@ -72,7 +76,8 @@ void print_summary(const TankRun& run, const Json& summary) {
     if (report.fill_fractions.size() < 2) continue;
     std::printf("  fill fractions at end of %s:", report.name.c_str());
     for (std::size_t c = 0; c < report.fill_fractions.size(); ++c) {
-      std::printf(" %s %.3f", run.spec().geometry.compartment_names[c].c_str(), report.fill_fractions[c]);
+      std::printf(" %s %.3f", run.spec().geometry.compartment_names[c].c_str(),
+                  report.fill_fractions[c]);
     }
     std::printf("\n");
   }
@@ -131,7 +136,8 @@ int run_command(const std::vector<std::string>& args) {
   if (arguments.threads > 0) omp_set_num_threads(arguments.threads);
 
   try {
-    const std::filesystem::path out = arguments.out ? *arguments.out : std::filesystem::path("runs") / spec.name;
+    const std::filesystem::path out =
+        arguments.out ? *arguments.out : std::filesystem::path("runs") / spec.name;
     TankRun run(spec);
     spec.resolved["derived"]["fluid_particles"] = run.state().fluid.size();
     spec.resolved["derived"]["wall_particles"] = run.state().walls.size();
@@ -142,9 +148,11 @@ int run_command(const std::vector<std::string>& args) {
     }
     std::filesystem::create_directories(out);
     write_json(out / "resolved.json", spec.resolved);
-    std::fprintf(stderr, "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %.3g m/s, %d threads -> %s\n",
-                 spec.name.c_str(), run.state().fluid.size(), run.state().walls.size(), spec.model.dx,
-                 spec.model.c0, omp_get_max_threads(), out.string().c_str());
+    std::fprintf(stderr,
+                 "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %.3g m/s, %d "
+                 "threads -> %s\n",
+                 spec.name.c_str(), run.state().fluid.size(), run.state().walls.size(),
+                 spec.model.dx, spec.model.c0, omp_get_max_threads(), out.string().c_str());
     attach_case_analyzers(run, out);
 #ifdef SLOSHSPH_HAVE_VIZ
     for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
@@ -156,10 +164,12 @@ int run_command(const std::vector<std::string>& args) {
         std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
         return 2;
       }
-      std::fprintf(stderr, "sloshsph: continuing from %s: step %llu, phase %s, t = %.6g s\n",
-                   arguments.from->string().c_str(), static_cast<unsigned long long>(run.state().step),
-                   run.current_phase() < spec.phases.size() ? spec.phases[run.current_phase()].name.c_str() : "end",
-                   run.state().time);
+      std::fprintf(
+          stderr, "sloshsph: continuing from %s: step %llu, phase %s, t = %.6g s\n",
+          arguments.from->string().c_str(), static_cast<unsigned long long>(run.state().step),
+          run.current_phase() < spec.phases.size() ? spec.phases[run.current_phase()].name.c_str()
+                                                   : "end",
+          run.state().time);
     }
     if (spec.output.checkpoints) run.set_checkpoint_plan({out, spec.output.checkpoint_every});
     run.set_stop_flag(&install_stop_signal_handlers());
@@ -189,12 +199,16 @@ int run_command(const std::vector<std::string>& args) {
     if (interrupted) {
       const auto& checkpoint = run.last_checkpoint();
       if (checkpoint.empty()) {
-        std::fprintf(stderr, "sloshsph: interrupted by signal %d; checkpoints are off (output.checkpoint.enabled)\n",
-                     signal);
+        std::fprintf(
+            stderr,
+            "sloshsph: interrupted by signal %d; checkpoints are off (output.checkpoint.enabled)\n",
+            signal);
       } else {
-        std::fprintf(stderr, "sloshsph: interrupted by signal %d at step %llu; checkpoint written to %s\n"
+        std::fprintf(stderr,
+                     "sloshsph: interrupted by signal %d at step %llu; checkpoint written to %s\n"
                      "continue with:\n  %s\n",
-                     signal, static_cast<unsigned long long>(run.state().step), checkpoint.string().c_str(),
+                     signal, static_cast<unsigned long long>(run.state().step),
+                     checkpoint.string().c_str(),
                      continue_command(arguments, out, checkpoint).c_str());
       }
     }

@@ -252,8 +252,10 @@ void write_outputs(const fs::path& out, const std::string& case_file,
     }
     if (!curves.empty()) {
       viz::OffscreenContext context(1200, 800);
-      viz::plot_curves(context, curves, {"Peak skin pressure against fill level", "fill fraction", "peak |pressure| [Pa]"},
-                       out / "sweep_peaks.png");
+      viz::plot_curves(
+          context, curves,
+          {"Peak skin pressure against fill level", "fill fraction", "peak |pressure| [Pa]"},
+          out / "sweep_peaks.png");
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "warning: sweep_peaks.png not drawn: %s\n", e.what());

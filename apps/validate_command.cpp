@@ -148,7 +148,8 @@ int validate_command(const std::vector<std::string>& args) {
   for (const std::string suite : {"validation", "stress"}) {
     if (a.suite != "all" && a.suite != suite) continue;
     for (const auto& f : case_files(a.cases / suite)) {
-      const bool skipped = std::find(a.skip.begin(), a.skip.end(), f.stem().string()) != a.skip.end();
+      const bool skipped =
+          std::find(a.skip.begin(), a.skip.end(), f.stem().string()) != a.skip.end();
       if (!skipped && (a.only.empty() || f.stem().string() == a.only)) files.push_back(f);
     }
   }
@@ -192,40 +193,48 @@ int validate_command(const std::vector<std::string>& args) {
         // never by losing particles through a wall.
         ok = row.outcome.particles_lost == 0 && (blew_up || std::isfinite(row.outcome.error));
       } else {
-        ok = !blew_up && std::isfinite(row.outcome.error) && (!a.quick || row.outcome.error <= row.bound);
+        ok = !blew_up && std::isfinite(row.outcome.error) &&
+             (!a.quick || row.outcome.error <= row.bound);
       }
       failures += ok ? 0 : 1;
-      std::fprintf(stderr, "  %s: error %.4g (bound %.4g), %zu particles, %.1f s, %s%s\n", row.name.c_str(),
-                   row.outcome.error, row.bound, row.particles, row.wall, row.status.c_str(), ok ? "" : "  FAILED");
+      std::fprintf(stderr, "  %s: error %.4g (bound %.4g), %zu particles, %.1f s, %s%s\n",
+                   row.name.c_str(), row.outcome.error, row.bound, row.particles, row.wall,
+                   row.status.c_str(), ok ? "" : "  FAILED");
       by_case[base.name].push_back(row);
     }
   }
 
   std::ofstream csv(a.out / "validation.csv");
-  csv << "suite,case,dx,particles,wall_s,error,bound,status,max_compression,particles_lost,min_dt,max_kinetic_j,energy_change_j\n";
+  csv << "suite,case,dx,particles,wall_s,error,bound,status,max_compression,particles_lost,min_dt,"
+         "max_kinetic_j,energy_change_j\n";
   std::ofstream md(a.out / "validation.md");
   md << "# sloshsph validation" << (a.quick ? " (quick: coarsest resolutions)" : "") << "\n\n";
-  md << "| suite | case | dx (m) | particles | wall (s) | error | observed order | status |\n|---|---|---|---|---|---|---|---|\n";
+  md << "| suite | case | dx (m) | particles | wall (s) | error | observed order | status "
+        "|\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& name : order) {
     const auto& rows = by_case[name];
     const auto orders = convergence_orders(rows);
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const Row& r = rows[i];
-      csv << r.suite << ',' << r.name << ',' << r.dx << ',' << r.particles << ',' << r.wall << ',' << r.outcome.error
-          << ',' << r.bound << ",\"" << r.status << "\"," << r.max_compression << ',' << r.outcome.particles_lost << ','
-          << r.min_dt << ',' << r.outcome.max_kinetic << ',' << r.outcome.energy_change << '\n';
+      csv << r.suite << ',' << r.name << ',' << r.dx << ',' << r.particles << ',' << r.wall << ','
+          << r.outcome.error << ',' << r.bound << ",\"" << r.status << "\"," << r.max_compression
+          << ',' << r.outcome.particles_lost << ',' << r.min_dt << ',' << r.outcome.max_kinetic
+          << ',' << r.outcome.energy_change << '\n';
       char order_text[32] = "";
-      if (i > 0 && std::isfinite(orders[i - 1])) std::snprintf(order_text, sizeof order_text, "%.2f", orders[i - 1]);
-      md << "| " << r.suite << " | " << r.name << " | " << r.dx << " | " << r.particles << " | " << r.wall << " | "
-         << r.outcome.error << " | " << order_text << " | " << (r.status == "finished" ? "finished" : "blow-up") << " |\n";
+      if (i > 0 && std::isfinite(orders[i - 1]))
+        std::snprintf(order_text, sizeof order_text, "%.2f", orders[i - 1]);
+      md << "| " << r.suite << " | " << r.name << " | " << r.dx << " | " << r.particles << " | "
+         << r.wall << " | " << r.outcome.error << " | " << order_text << " | "
+         << (r.status == "finished" ? "finished" : "blow-up") << " |\n";
     }
   }
   md << "\nMetrics:\n\n";
   for (const auto& name : order) {
     const Row& r = by_case[name].back();
-    md << "- **" << name << "**: " << r.outcome.detail << "; largest compression " << r.max_compression
-       << ", particles lost " << r.outcome.particles_lost << ", smallest dt " << r.min_dt << " s, largest kinetic energy "
-       << r.outcome.max_kinetic << " J/m, energy change " << r.outcome.energy_change << " J/m\n";
+    md << "- **" << name << "**: " << r.outcome.detail << "; largest compression "
+       << r.max_compression << ", particles lost " << r.outcome.particles_lost << ", smallest dt "
+       << r.min_dt << " s, largest kinetic energy " << r.outcome.max_kinetic
+       << " J/m, energy change " << r.outcome.energy_change << " J/m\n";
   }
 #ifdef SLOSHSPH_HAVE_VIZ
   try {
@@ -249,8 +258,8 @@ int validate_command(const std::vector<std::string>& args) {
     std::fprintf(stderr, "warning: error_vs_runtime.png not drawn: %s\n", e.what());
   }
 #endif
-  std::printf("validation: %zu cases, %d failed; results in %s (validation.csv, validation.md%s)\n", order.size(),
-              failures, a.out.string().c_str(),
+  std::printf("validation: %zu cases, %d failed; results in %s (validation.csv, validation.md%s)\n",
+              order.size(), failures, a.out.string().c_str(),
 #ifdef SLOSHSPH_HAVE_VIZ
               ", error_vs_runtime.png"
 #else

@@ -1,12 +1,12 @@
 // Short regression runs of the reference cases.
-#include "test_support.hpp"
-
 #include <gtest/gtest.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <fstream>
 #include <sstream>
+
+#include "test_support.hpp"
 
 namespace sloshsph {
 namespace {
@@ -40,8 +40,8 @@ TEST(HydrostaticCase, PressureFollowsRhoGDepthAfterSettling) {
   EXPECT_EQ(run.state().fluid.size(), particles);
   for (const auto& p : run.state().fluid.position) ASSERT_TRUE(spec.geometry.inside(p));
 
-  const auto bins = pressure_profile(spec.geometry, run.state().fluid, spec.model.rho0, spec.gravity,
-                                     spec.model.h, 10);
+  const auto bins = pressure_profile(spec.geometry, run.state().fluid, spec.model.rho0,
+                                     spec.gravity, spec.model.h, 10);
   int used = 0;
   for (const auto& b : bins) {
     if (b.count == 0) continue;
@@ -86,7 +86,8 @@ TEST(DamBreakCase, SurgeFrontAdvancesBetweenPhysicalBounds) {
   // The bulk stays within the weakly-compressible regime; particles sliding on the
   // Lennard-Jones floor spike higher (the run reports the largest value).
   std::vector<double> deviation;
-  for (const double rho : run.state().fluid.density) deviation.push_back(std::abs(rho / spec.model.rho0 - 1.0));
+  for (const double rho : run.state().fluid.density)
+    deviation.push_back(std::abs(rho / spec.model.rho0 - 1.0));
   std::sort(deviation.begin(), deviation.end());
   EXPECT_LT(deviation[deviation.size() * 95 / 100], 0.01);
 }

@@ -1,10 +1,10 @@
-#include "sloshsph/cell_list.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
 #include <set>
+
+#include "sloshsph/cell_list.hpp"
 
 namespace sloshsph {
 namespace {
@@ -38,7 +38,8 @@ TEST(CellList, EqualsBruteForceOnRandomPoints2D) {
   std::uniform_real_distribution<double> coordinate(-1.0, 2.0);
   std::vector<Vec<2>> points(1500);
   for (auto& p : points) p = Vec<2>(coordinate(random), 0.3 * coordinate(random));
-  for (const double radius : {0.05, 0.13, 0.5}) EXPECT_EQ(cell_pairs(points, radius), brute_pairs(points, radius));
+  for (const double radius : {0.05, 0.13, 0.5})
+    EXPECT_EQ(cell_pairs(points, radius), brute_pairs(points, radius));
 }
 
 TEST(CellList, EqualsBruteForceOnRandomPoints3D) {

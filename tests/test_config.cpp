@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include "sloshsph/case.hpp"
 #include "sloshsph/config.hpp"
-
-#include <gtest/gtest.h>
 
 namespace sloshsph {
 namespace {

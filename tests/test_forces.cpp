@@ -1,11 +1,11 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/forces.hpp"
 #include "sloshsph/integrator.hpp"
-
-#include <gtest/gtest.h>
-
-#include <random>
 
 namespace sloshsph {
 namespace {
@@ -25,7 +25,8 @@ ModelParameters test_model() {
 // A jittered block of fluid with random velocities and densities, no walls.
 SimulationState<2> random_block(unsigned seed) {
   std::mt19937 random(seed);
-  std::uniform_real_distribution<double> jitter(-0.2, 0.2), speed(-0.5, 0.5), density(995.0, 1010.0);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), speed(-0.5, 0.5),
+      density(995.0, 1010.0);
   SimulationState<2> s;
   s.fluid.resize(30 * 20);
   for (int i = 0; i < 30; ++i) {
@@ -71,7 +72,8 @@ TEST(Forces, LinearMomentumIsConservedToRoundOff) {
   integrator.initialise(s, none);
   const Vec<2> before = total_momentum(s.fluid);
   double scale = 0.0;
-  for (std::size_t i = 0; i < s.fluid.size(); ++i) scale += s.fluid.mass[i] * s.fluid.velocity[i].norm();
+  for (std::size_t i = 0; i < s.fluid.size(); ++i)
+    scale += s.fluid.mass[i] * s.fluid.velocity[i].norm();
   for (int step = 0; step < 200; ++step) integrator.step(s, none, integrator.stable_dt(s));
   const Vec<2> after = total_momentum(s.fluid);
   EXPECT_LT((after - before).norm(), 1e-12 * scale);

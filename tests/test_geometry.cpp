@@ -1,11 +1,11 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
 #include "sloshsph/geometry.hpp"
 #include "sloshsph/run.hpp"
 #include "sloshsph/scene.hpp"
 #include "test_support.hpp"
-
-#include <gtest/gtest.h>
-
-#include <cmath>
 
 namespace sloshsph {
 namespace {
@@ -31,8 +31,11 @@ TEST(WingTank, RibGapsAreTheRequestedFractionOfTheLocalRibHeight) {
     const Polyline2& lower_piece = g.ribs[piece];
     const Polyline2& upper_piece = g.ribs[piece + (hole ? 1 : 0)];
     EXPECT_NEAR(lower_piece.front().x(), x, 1e-12);
-    EXPECT_NEAR(lower_piece.front().y() / height, spec.gap_fractions[static_cast<std::size_t>(r)], 1e-12) << "rib " << r;
-    EXPECT_NEAR((height - upper_piece.back().y()) / height, spec.gap_fractions[static_cast<std::size_t>(r)], 1e-12);
+    EXPECT_NEAR(lower_piece.front().y() / height, spec.gap_fractions[static_cast<std::size_t>(r)],
+                1e-12)
+        << "rib " << r;
+    EXPECT_NEAR((height - upper_piece.back().y()) / height,
+                spec.gap_fractions[static_cast<std::size_t>(r)], 1e-12);
     if (hole) {
       // Lightening hole at mid-height, 6 % of the rib height.
       const double hole_low = lower_piece.back().y(), hole_high = upper_piece.front().y();
@@ -77,7 +80,8 @@ TEST(Scene, FillFractionUnderTiltedGravity) {
   const Point2 up(std::sin(angle), std::cos(angle));
   for (const double fraction : {0.3, 0.8}) {
     const double level = fill_level(g, up, fraction);
-    EXPECT_NEAR(std::abs(polygon_area(clip_below(g.outline, up, level))), fraction * g.area(), 1e-9);
+    EXPECT_NEAR(std::abs(polygon_area(clip_below(g.outline, up, level))), fraction * g.area(),
+                1e-9);
   }
 }
 
@@ -93,7 +97,8 @@ TEST(Scene, ReferenceCasesStartWithTheStudysParticleCounts) {
 }
 
 TEST(Scene, ThirtyPercentFillHoldsFuelOnlyInboard) {
-  const CaseSpec spec = testing::parse(testing::load_case("cases/wingtank_30.json", {"resolution.dx=0.02"}));
+  const CaseSpec spec =
+      testing::parse(testing::load_case("cases/wingtank_30.json", {"resolution.dx=0.02"}));
   const TankRun run(spec);
   const CompartmentTally t = tally_compartments(spec.geometry, run.state().fluid);
   for (std::size_t c = 0; c < 6; ++c) EXPECT_GT(t.mass[c], 0.0) << "C0" << c + 1;
@@ -102,7 +107,8 @@ TEST(Scene, ThirtyPercentFillHoldsFuelOnlyInboard) {
 }
 
 TEST(Scene, FluidKeepsClearOfWallsAndIsTaggedByCompartment) {
-  const CaseSpec spec = testing::parse(testing::load_case("cases/wingtank_80.json", {"resolution.dx=0.02"}));
+  const CaseSpec spec =
+      testing::parse(testing::load_case("cases/wingtank_80.json", {"resolution.dx=0.02"}));
   const TankRun run(spec);
   const auto& f = run.state().fluid;
   for (std::size_t i = 0; i < f.size(); ++i) {

@@ -1,8 +1,8 @@
-#include "sloshsph/kernels.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "sloshsph/kernels.hpp"
 
 namespace sloshsph {
 namespace {
@@ -57,7 +57,8 @@ void check_gradient(const KernelT& kernel) {
   for (double r = 0.05; r < kernel.support(); r += 0.037) {
     const double eps = 1e-6;
     const double numeric = (kernel.value(r + eps) - kernel.value(r - eps)) / (2 * eps);
-    EXPECT_NEAR(kernel.factor(r) * r, numeric, 1e-6 * std::abs(kernel.value(0.0)) + 1e-7) << "r = " << r;
+    EXPECT_NEAR(kernel.factor(r) * r, numeric, 1e-6 * std::abs(kernel.value(0.0)) + 1e-7)
+        << "r = " << r;
   }
   EXPECT_EQ(kernel.value(kernel.support()), 0.0);
   EXPECT_EQ(kernel.factor(kernel.support() * 1.0001), 0.0);

@@ -1,18 +1,19 @@
 // Short regression runs of the wing-tank scene at reduced resolution.
-#include "test_support.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
+#include "test_support.hpp"
+
 namespace sloshsph {
 namespace {
 
 TEST(WingTankRun, ReducedTankSurvivesTheGustWithFinitePressuresAndMass) {
-  const CaseSpec spec = testing::parse(testing::load_case(
-      "cases/wingtank_30.json", {"resolution.dx=0.02", "phases.0.duration=0.5", "phases.1.duration=0.3"}));
+  const CaseSpec spec = testing::parse(
+      testing::load_case("cases/wingtank_30.json",
+                         {"resolution.dx=0.02", "phases.0.duration=0.5", "phases.1.duration=0.3"}));
   const auto dir = testing::scratch_dir("wingtank");
   TankRun run(spec);
   attach_case_analyzers(run, dir);

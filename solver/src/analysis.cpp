@@ -18,7 +18,9 @@ std::ofstream open_csv(const std::filesystem::path& file) {
 
 // Doubles go through JSON exactly: nlohmann writes the shortest text that reads back as the
 // same double.
-std::vector<double> doubles(const Json& saved, const char* key) { return saved.at(key).get<std::vector<double>>(); }
+std::vector<double> doubles(const Json& saved, const char* key) {
+  return saved.at(key).get<std::vector<double>>();
+}
 
 }  // namespace
 
@@ -83,8 +85,9 @@ CompartmentTally tally_compartments(const TankGeometry& geometry, const Particle
 
 // ---------------------------------------------------------------- skin pressures
 
-SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry, std::vector<SkinSegment> segments,
-                                         double every, const std::filesystem::path& directory,
+SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry,
+                                         std::vector<SkinSegment> segments, double every,
+                                         const std::filesystem::path& directory,
                                          const std::string& analytic_compartment)
     : geometry_(geometry),
       segments_(std::move(segments)),
@@ -95,9 +98,11 @@ SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry, std::vect
         return header;
       }()) {
   for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
-    if (geometry.compartment_names[c] == analytic_compartment) check_compartment_ = static_cast<int>(c);
+    if (geometry.compartment_names[c] == analytic_compartment)
+      check_compartment_ = static_cast<int>(c);
   }
-  if (check_compartment_ >= 0) check_csv_.emplace(directory / "analytic_check.csv", "t,computed,analytic");
+  if (check_compartment_ >= 0)
+    check_csv_.emplace(directory / "analytic_check.csv", "t,computed,analytic");
   force_time_.assign(segments_.size(), 0.0);
   peak_.assign(segments_.size(), 0.0);
   peak_time_.assign(segments_.size(), 0.0);
@@ -138,7 +143,8 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
   csv << t;
   std::vector<double> pressure(segments_.size(), 0.0);
   for (std::size_t s = 0; s < segments_.size(); ++s) {
-    pressure[s] = segments_[s].length > 0.0 ? force_time_[s] / (window_time_ * segments_[s].length) : 0.0;
+    pressure[s] =
+        segments_[s].length > 0.0 ? force_time_[s] / (window_time_ * segments_[s].length) : 0.0;
     csv << ',' << pressure[s];
     if (std::abs(pressure[s]) > std::abs(peak_[s])) {
       peak_[s] = pressure[s];
@@ -166,7 +172,8 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
 }
 
 double SkinPressureSampler::analytic_relative_l2() const {
-  return reference2_ > 0.0 ? std::sqrt(error2_ / reference2_) : std::numeric_limits<double>::quiet_NaN();
+  return reference2_ > 0.0 ? std::sqrt(error2_ / reference2_)
+                           : std::numeric_limits<double>::quiet_NaN();
 }
 
 void SkinPressureSampler::summarise(Json& summary) const {
@@ -177,8 +184,9 @@ void SkinPressureSampler::summarise(Json& summary) const {
   summary["peak_skin_pressure"] = peaks;
   summary["pressure_samples"] = rows_;
   if (check_compartment_ >= 0) {
-    summary["analytic_check"] = {{"compartment", geometry_.compartment_names[static_cast<std::size_t>(check_compartment_)]},
-                                 {"relative_l2_error", analytic_relative_l2()}};
+    summary["analytic_check"] = {
+        {"compartment", geometry_.compartment_names[static_cast<std::size_t>(check_compartment_)]},
+        {"relative_l2_error", analytic_relative_l2()}};
   }
 }
 
@@ -201,8 +209,9 @@ Json SkinPressureSampler::save_state() const {
 void SkinPressureSampler::restore_state(const Json& saved) {
   const auto force_time = doubles(saved, "force_time");
   if (force_time.size() != segments_.size()) {
-    throw std::runtime_error("checkpointed skin pressures have " + std::to_string(force_time.size()) +
-                             " segments, the tank has " + std::to_string(segments_.size()));
+    throw std::runtime_error("checkpointed skin pressures have " +
+                             std::to_string(force_time.size()) + " segments, the tank has " +
+                             std::to_string(segments_.size()));
   }
   recording_ = saved.at("recording").get<bool>();
   phase_ = saved.at("phase").get<std::string>();
@@ -221,19 +230,22 @@ void SkinPressureSampler::restore_state(const Json& saved) {
 
 // ---------------------------------------------------------------- centre of gravity
 
-CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, double rho0, double every,
-                                               const std::filesystem::path& directory)
+CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, double rho0,
+                                               double every, const std::filesystem::path& directory)
     : geometry_(geometry),
       rho0_(rho0),
       every_(every),
-      cog_csv_(directory / "cog.csv", [&] {
-        std::string header = "t,x,y";
-        for (const auto& name : geometry.compartment_names) header += "," + name + "_x," + name + "_y";
-        return header;
-      }()),
+      cog_csv_(directory / "cog.csv",
+               [&] {
+                 std::string header = "t,x,y";
+                 for (const auto& name : geometry.compartment_names)
+                   header += "," + name + "_x," + name + "_y";
+                 return header;
+               }()),
       compartments_csv_(directory / "compartments.csv", [&] {
         std::string header = "t";
-        for (const auto& name : geometry.compartment_names) header += "," + name + "_mass," + name + "_fill";
+        for (const auto& name : geometry.compartment_names)
+          header += "," + name + "_mass," + name + "_fill";
         return header;
       }()) {
   for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
@@ -307,7 +319,8 @@ double surge_front(const ParticleSet<2>& fluid, double dx) {
   return order.empty() ? 0.0 : fluid.position[order.front()].x();
 }
 
-SurgeFrontTracker::SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory)
+SurgeFrontTracker::SurgeFrontTracker(double dx, double every,
+                                     const std::filesystem::path& directory)
     : dx_(dx), every_(every), csv_(directory / "front.csv", "t,front_x,column_height") {}
 
 Json SurgeFrontTracker::save_state() const {
@@ -351,8 +364,11 @@ Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity) {
   return e;
 }
 
-EnergyTracker::EnergyTracker(const Point2& gravity, double every, const std::filesystem::path& directory)
-    : gravity_(gravity), every_(every), csv_(directory / "energy.csv", "phase,t,kinetic,potential") {}
+EnergyTracker::EnergyTracker(const Point2& gravity, double every,
+                             const std::filesystem::path& directory)
+    : gravity_(gravity),
+      every_(every),
+      csv_(directory / "energy.csv", "phase,t,kinetic,potential") {}
 
 Json EnergyTracker::save_state() const {
   return {{"phase", phase_},
@@ -395,7 +411,8 @@ void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
 }
 
 void EnergyTracker::summarise(Json& summary) const {
-  summary["energy"] = {{"max_kinetic_j", max_kinetic_}, {"final_kinetic_j", last_kinetic_},
+  summary["energy"] = {{"max_kinetic_j", max_kinetic_},
+                       {"final_kinetic_j", last_kinetic_},
                        {"total_change_j", last_total_ - first_total_}};
 }
 
@@ -418,7 +435,8 @@ std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const Par
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     const Point2& p = fluid.position[i];
     if (p.y() < low || p.y() >= high || geometry.distance_to_walls(p) < 3.0 * h) continue;
-    const auto b = static_cast<std::size_t>(std::clamp((p.y() - low) / (high - low) * bins, 0.0, bins - 1.0));
+    const auto b =
+        static_cast<std::size_t>(std::clamp((p.y() - low) / (high - low) * bins, 0.0, bins - 1.0));
     out[b].y += p.y();
     out[b].pressure += fluid.pressure[i];
     out[b].count += 1;
@@ -432,9 +450,14 @@ std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const Par
   return out;
 }
 
-PressureProfile::PressureProfile(const TankGeometry& geometry, double rho0, double gravity, double h,
-                                 int bins, const std::filesystem::path& directory)
-    : geometry_(geometry), rho0_(rho0), gravity_(gravity), h_(h), bins_(bins), file_(directory / "profile.csv") {}
+PressureProfile::PressureProfile(const TankGeometry& geometry, double rho0, double gravity,
+                                 double h, int bins, const std::filesystem::path& directory)
+    : geometry_(geometry),
+      rho0_(rho0),
+      gravity_(gravity),
+      h_(h),
+      bins_(bins),
+      file_(directory / "profile.csv") {}
 
 void PressureProfile::end_phase(const SimulationState<2>& state) {
   const auto bins = pressure_profile(geometry_, state.fluid, rho0_, gravity_, h_, bins_);
@@ -444,7 +467,8 @@ void PressureProfile::end_phase(const SimulationState<2>& state) {
   for (const auto& b : bins) {
     if (b.count == 0) continue;
     out << b.y << ',' << b.pressure << ',' << b.hydrostatic << ',' << b.count << '\n';
-    worst_deviation_ = std::max(worst_deviation_, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
+    worst_deviation_ =
+        std::max(worst_deviation_, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
   }
 }
 

@@ -16,7 +16,8 @@ void BoundaryModel<Dim>::index(const ParticleSet<Dim>& boundary) {
 
 template <int Dim>
 void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
-                                     const CellList<Dim>& fluid_cells, const Vec<Dim>& body_force) const {
+                                     const CellList<Dim>& fluid_cells,
+                                     const Vec<Dim>& body_force) const {
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
   const std::size_t n = boundary.size();
@@ -44,7 +45,8 @@ void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleS
 }
 
 template <int Dim>
-void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid, const ParticleSet<Dim>& boundary) const {
+void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid,
+                                          const ParticleSet<Dim>& boundary) const {
   if (empty_) return;
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
@@ -90,11 +92,12 @@ void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<D
             const Vec<Dim> r_aw = xa - boundary.position[w];
             const double r2 = r_aw.squaredNorm();
             if (r2 >= support2) return;
-            acceleration -= (boundary.mass[w] * pressure_factor(a, w) * k.factor(std::sqrt(r2))) * r_aw;
+            acceleration -=
+                (boundary.mass[w] * pressure_factor(a, w) * k.factor(std::sqrt(r2))) * r_aw;
           });
           fluid.acceleration[a] += acceleration;
         }
-        // The same pairs from the boundary side (gather, no atomics): the reaction force.
+    // The same pairs from the boundary side (gather, no atomics): the reaction force.
 #pragma omp parallel for schedule(static)
         for (std::size_t w = 0; w < nw; ++w) {
           const Vec<Dim> xw = boundary.position[w];
@@ -103,7 +106,9 @@ void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<D
             const Vec<Dim> r_aw = fluid.position[a] - xw;
             const double r2 = r_aw.squaredNorm();
             if (r2 >= support2) return;
-            force += (fluid.mass[a] * boundary.mass[w] * pressure_factor(a, w) * k.factor(std::sqrt(r2))) * r_aw;
+            force += (fluid.mass[a] * boundary.mass[w] * pressure_factor(a, w) *
+                      k.factor(std::sqrt(r2))) *
+                     r_aw;
           });
           boundary.wall_force[w] = force;
         }

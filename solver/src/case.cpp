@@ -28,7 +28,8 @@ SignalWithPeak parse_signal(ConfigNode node) {
                                         : node.number("decay_time", 1.0, Range::positive());
     const double phase = node.number("phase", 0.0);
     const bool squared = node.boolean("squared", false);
-    out.signal = std::make_shared<DecayingSinusoid>(amplitude, frequency, decay, phase, squared ? 2 : 1);
+    out.signal =
+        std::make_shared<DecayingSinusoid>(amplitude, frequency, decay, phase, squared ? 2 : 1);
     out.peak = std::abs(amplitude);
   } else {
     const double amplitude = node.required_number("amplitude_g") * kStandardGravity;
@@ -57,10 +58,12 @@ void read_acceleration_table(const std::filesystem::path& file, const std::strin
     std::istringstream s(line);
     double a, b, c;
     if (!(s >> a >> b >> c)) {
-      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) + ": expected t,a_span,a_normal");
+      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) +
+                                       ": expected t,a_span,a_normal");
     }
     if (!t.empty() && a <= t.back()) {
-      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) + ": times must increase");
+      throw ConfigError(json_path,
+                        file.string() + " row " + std::to_string(row) + ": times must increase");
     }
     t.push_back(a), span.push_back(b), normal.push_back(c);
   }
@@ -107,12 +110,15 @@ TankGeometry parse_geometry(ConfigNode node, std::string& type) {
     spec.length = node.number("length", spec.length, Range::positive());
     spec.root_height = node.number("root_height", spec.root_height, Range::positive());
     spec.tip_height = node.number("tip_height", spec.tip_height, Range::positive());
-    spec.rib_count = static_cast<int>(node.integer("rib_count", spec.rib_count, Range::closed(0, 50)));
+    spec.rib_count =
+        static_cast<int>(node.integer("rib_count", spec.rib_count, Range::closed(0, 50)));
     spec.default_gap = node.number("gap_fraction", spec.default_gap, Range::closed(0.04, 0.08));
     spec.gap_fractions = node.numbers("rib_gap_fractions", {}, 0, Range::closed(0.04, 0.08));
-    if (!spec.gap_fractions.empty() && static_cast<int>(spec.gap_fractions.size()) != spec.rib_count) {
-      throw ConfigError(node.path() + "/rib_gap_fractions",
-                        "expected one gap fraction per rib (" + std::to_string(spec.rib_count) + ")");
+    if (!spec.gap_fractions.empty() &&
+        static_cast<int>(spec.gap_fractions.size()) != spec.rib_count) {
+      throw ConfigError(
+          node.path() + "/rib_gap_fractions",
+          "expected one gap fraction per rib (" + std::to_string(spec.rib_count) + ")");
     }
     spec.ribs_with_holes = static_cast<int>(
         node.integer("ribs_with_holes", spec.ribs_with_holes, Range::closed(0, spec.rib_count)));
@@ -156,16 +162,19 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   spec.model.dx = resolution.required_number("dx", Range::positive());
   const double h_over_dx = resolution.number("h_over_dx", 1.3, Range::closed(0.5, 3.0));
   spec.model.h = h_over_dx * spec.model.dx;
-  const std::string kernel = resolution.choice("kernel", "cubic_spline", {"cubic_spline", "wendland_c2"});
+  const std::string kernel =
+      resolution.choice("kernel", "cubic_spline", {"cubic_spline", "wendland_c2"});
   spec.model.kernel = kernel == "cubic_spline" ? KernelType::cubic_spline : KernelType::wendland_c2;
   resolution.derived("h", spec.model.h);
   resolution.finish();
 
-  const Point2 up = spec.gravity > 0.0 ? Point2(-spec.gravity_vector / spec.gravity) : Point2(0.0, 1.0);
+  const Point2 up =
+      spec.gravity > 0.0 ? Point2(-spec.gravity_vector / spec.gravity) : Point2(0.0, 1.0);
   {
     ConfigNode fill = root.child("fill");
     spec.fill.dx = spec.model.dx;
-    spec.fill.clearance = fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
+    spec.fill.clearance =
+        fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
     spec.fill.surface_slope = fill.number("surface_slope", 0.0, Range::closed(-1.0, 1.0));
     const bool has_fraction = fill.has("fraction");
     const bool has_blocks = fill.has("blocks");
@@ -179,7 +188,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       // A tilted fill can span more height along `up` than any compartment holds.
       Point2 lower, upper;
       spec.geometry.bounds(lower, upper);
-      spec.fluid_height = std::min(fill_level(spec.geometry, up, *spec.fill.fraction) - low, upper.y() - lower.y());
+      spec.fluid_height =
+          std::min(fill_level(spec.geometry, up, *spec.fill.fraction) - low, upper.y() - lower.y());
     } else {
       double top = -std::numeric_limits<double>::infinity(), bottom = -top;
       for (ConfigNode block : fill.children("blocks")) {
@@ -191,30 +201,36 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
         block.finish();
         Block b{Point2(lower[0], lower[1]), Point2(upper[0], upper[1])};
         spec.fill.blocks.push_back(b);
-        for (const Point2& corner : {b.lower, b.upper, Point2(b.lower.x(), b.upper.y()), Point2(b.upper.x(), b.lower.y())}) {
+        for (const Point2& corner : {b.lower, b.upper, Point2(b.lower.x(), b.upper.y()),
+                                     Point2(b.upper.x(), b.lower.y())}) {
           top = std::max(top, up.dot(corner));
           bottom = std::min(bottom, up.dot(corner));
         }
       }
-      if (spec.fill.blocks.empty()) throw ConfigError(fill.path() + "/blocks", "expected at least one block");
+      if (spec.fill.blocks.empty())
+        throw ConfigError(fill.path() + "/blocks", "expected at least one block");
       spec.fluid_height = top - std::max(bottom, low);
     }
     fill.finish();
   }
 
-  for (ConfigNode phase : root.children("phases")) spec.phases.push_back(parse_phase(phase, case_dir));
+  for (ConfigNode phase : root.children("phases"))
+    spec.phases.push_back(parse_phase(phase, case_dir));
   if (spec.phases.empty()) throw ConfigError("/phases", "expected at least one phase");
   double peak_acceleration = 0.0;
-  for (const auto& p : spec.phases) peak_acceleration = std::max(peak_acceleration, p.peak_acceleration);
+  for (const auto& p : spec.phases)
+    peak_acceleration = std::max(peak_acceleration, p.peak_acceleration);
   const double peak_body_force = spec.gravity + peak_acceleration;
 
   {
     ConfigNode sound = root.child("sound_speed");
     // Speeds in a slosh scale with the free-fall speed over the fluid depth under the
     // strongest body force the case applies.
-    const double default_speed = std::sqrt(2.0 * peak_body_force * std::max(spec.fluid_height, spec.model.dx));
+    const double default_speed =
+        std::sqrt(2.0 * peak_body_force * std::max(spec.fluid_height, spec.model.dx));
     if (default_speed <= 0.0 && !sound.has("expected_max_speed") && !sound.has("c0")) {
-      throw ConfigError(sound.path(), "no gravity and no tank acceleration: give expected_max_speed or c0");
+      throw ConfigError(sound.path(),
+                        "no gravity and no tank acceleration: give expected_max_speed or c0");
     }
     spec.expected_max_speed = sound.number("expected_max_speed", default_speed, Range::positive());
     const double factor = sound.number("factor", 10.0, Range::closed(1.0, 1000.0));
@@ -222,7 +238,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     sound.derived("resolved_c0", spec.model.c0);
     sound.derived("p0", spec.model.rho0 * spec.model.c0 * spec.model.c0 / 7.0);
     // Stagnation estimate: rho v^2 / 2 = c0^2 drho, so drho / rho = (v / c0)^2 / 2.
-    sound.derived("expected_compression", 0.5 * std::pow(spec.expected_max_speed / spec.model.c0, 2));
+    sound.derived("expected_compression",
+                  0.5 * std::pow(spec.expected_max_speed / spec.model.c0, 2));
     sound.finish();
   }
   {
@@ -238,15 +255,18 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   }
   {
     ConfigNode walls = root.child("walls");
-    const std::string wall_model = walls.choice("model", "lennard_jones", {"lennard_jones", "adami"});
+    const std::string wall_model =
+        walls.choice("model", "lennard_jones", {"lennard_jones", "adami"});
     spec.model.wall_model = wall_model == "adami" ? WallModel::adami : WallModel::lennard_jones;
     // Wall particles closer than r0 make the repulsive potential smooth along the wall, so fluid
     // sliding along it is not kicked by the bumps between wall particles.
-    spec.wall_spacing = walls.number("spacing_over_dx", 0.25, Range::closed(0.05, 2.0)) * spec.model.dx;
+    spec.wall_spacing =
+        walls.number("spacing_over_dx", 0.25, Range::closed(0.05, 2.0)) * spec.model.dx;
     spec.model.wall_r0 = walls.number("r0_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
     // Monaghan (1994): D of the order of the largest squared speed; 5 g H for a dam break.
     const double strength_factor = walls.number("strength_factor", 5.0, Range::positive());
-    spec.model.wall_strength = strength_factor * peak_body_force * std::max(spec.fluid_height, spec.model.dx);
+    spec.model.wall_strength =
+        strength_factor * peak_body_force * std::max(spec.fluid_height, spec.model.dx);
     walls.derived("spacing", spec.wall_spacing);
     walls.derived("r0", spec.model.wall_r0);
     walls.derived("strength_D", spec.model.wall_strength);
@@ -255,10 +275,13 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   {
     ConfigNode time = root.child("time");
     spec.time.cfl = time.number("cfl", spec.time.cfl, Range{0.0, 1.0, true, false});
-    spec.time.force_factor = time.number("force_factor", spec.time.force_factor, Range{0.0, 1.0, true, false});
-    spec.time.viscous_factor = time.number("viscous_factor", spec.time.viscous_factor, Range{0.0, 1.0, true, false});
+    spec.time.force_factor =
+        time.number("force_factor", spec.time.force_factor, Range{0.0, 1.0, true, false});
+    spec.time.viscous_factor =
+        time.number("viscous_factor", spec.time.viscous_factor, Range{0.0, 1.0, true, false});
     spec.time.max_dt = time.number("max_dt", 1e-3, Range::positive());
-    spec.time.reorder_every = static_cast<int>(time.integer("reorder_every", spec.time.reorder_every, Range::closed(0, 1e6)));
+    spec.time.reorder_every = static_cast<int>(
+        time.integer("reorder_every", spec.time.reorder_every, Range::closed(0, 1e6)));
     time.derived("cfl_dt_at_rest", spec.time.cfl * spec.model.h / spec.model.c0);
     time.finish();
   }
@@ -268,7 +291,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     // no longer means anything. Compression over 1 % is reported, not fatal.
     spec.max_density_deviation = guard.number("max_density_deviation", 0.10, Range::positive());
     spec.max_density_deficit = guard.number("max_density_deficit", 0.30, Range::positive());
-    spec.domain_margin = guard.number("domain_margin_over_h", 4.0, Range::non_negative()) * spec.model.h;
+    spec.domain_margin =
+        guard.number("domain_margin_over_h", 4.0, Range::non_negative()) * spec.model.h;
     guard.finish();
   }
   {
@@ -290,7 +314,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.output.energy_every = period("energy", 0.01);
     if (output.has("profile")) {
       ConfigNode profile = output.child("profile");
-      spec.output.profile_bins = static_cast<int>(profile.integer("bins", 20, Range::closed(2, 10000)));
+      spec.output.profile_bins =
+          static_cast<int>(profile.integer("bins", 20, Range::closed(2, 10000)));
       profile.finish();
     } else {
       output.raw("profile");
@@ -300,10 +325,12 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       spec.output.analytic_compartment = check.text("compartment", "C01");
       const auto& names = spec.geometry.compartment_names;
       if (std::find(names.begin(), names.end(), spec.output.analytic_compartment) == names.end()) {
-        throw ConfigError(check.path() + "/compartment", "no such compartment: " + spec.output.analytic_compartment);
+        throw ConfigError(check.path() + "/compartment",
+                          "no such compartment: " + spec.output.analytic_compartment);
       }
       if (spec.output.pressures_every <= 0.0) {
-        throw ConfigError(check.path(), "needs output.pressures (the check compares skin pressures)");
+        throw ConfigError(check.path(),
+                          "needs output.pressures (the check compares skin pressures)");
       }
       check.finish();
     } else {
@@ -325,7 +352,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
                                       {"hydrostatic_profile", "full_compartment", "sloshing_period",
                                        "free_fall", "poiseuille", "still_water", "stability"});
     spec.validation.resolutions = v.numbers("resolutions", {spec.model.dx}, 0, Range::positive());
-    if (spec.validation.resolutions.empty()) throw ConfigError(v.path() + "/resolutions", "expected at least one dx");
+    if (spec.validation.resolutions.empty())
+      throw ConfigError(v.path() + "/resolutions", "expected at least one dx");
     spec.validation.bound = v.number("bound", 0.05, Range::positive());
     spec.validation.quick_duration = v.number("quick_duration", 0.0, Range::non_negative());
     v.finish();

@@ -36,7 +36,9 @@ ConfigNode::ConfigNode(const Json& source, Json& resolved, std::string path)
   if (!resolved_.is_object()) resolved_ = Json::object();
 }
 
-bool ConfigNode::has(const std::string& key) const { return source_.contains(key); }
+bool ConfigNode::has(const std::string& key) const {
+  return source_.contains(key);
+}
 
 const Json* ConfigNode::lookup(const std::string& key) {
   used_.insert(key);
@@ -50,7 +52,8 @@ void ConfigNode::fail(const std::string& key, const std::string& what) const {
 }
 
 double ConfigNode::checked_number(const std::string& key, const Json& v, Range range) const {
-  if (!v.is_number()) fail(key, std::string("expected ") + range.describe() + ", got " + v.type_name());
+  if (!v.is_number())
+    fail(key, std::string("expected ") + range.describe() + ", got " + v.type_name());
   const double x = v.get<double>();
   if (!range.contains(x)) {
     std::ostringstream s;
@@ -80,7 +83,8 @@ long long ConfigNode::integer(const std::string& key, long long fallback, Range 
     if (!v->is_number_integer()) fail(key, std::string("expected an integer, got ") + v->dump());
     x = v->get<long long>();
     if (!range.contains(static_cast<double>(x))) {
-      fail(key, "expected an integer, " + range.describe().substr(2) + ", got " + std::to_string(x));
+      fail(key,
+           "expected an integer, " + range.describe().substr(2) + ", got " + std::to_string(x));
     }
   }
   resolved_[key] = x;
@@ -187,7 +191,9 @@ const Json& ConfigNode::raw(const std::string& key) {
   return *v;
 }
 
-void ConfigNode::derived(const std::string& key, const Json& value) { resolved_[key] = value; }
+void ConfigNode::derived(const std::string& key, const Json& value) {
+  resolved_[key] = value;
+}
 
 void ConfigNode::finish() const {
   for (auto it = source_.begin(); it != source_.end(); ++it) {
@@ -218,7 +224,8 @@ void apply_override(Json& document, const std::string& assignment) {
   std::size_t start = 0;
   while (true) {
     const auto dot = path.find('.', start);
-    const std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    const std::string part =
+        path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     json_path += "/" + part;
     if (part.empty()) throw ConfigError(json_path, "empty key in --set " + assignment);
     if (node->is_array()) {

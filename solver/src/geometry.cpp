@@ -41,7 +41,9 @@ double segment_distance(const Point2& p, const Point2& a, const Point2& b) {
   return (p - (a + t * ab)).norm();
 }
 
-double TankGeometry::area() const { return std::abs(polygon_area(outline)); }
+double TankGeometry::area() const {
+  return std::abs(polygon_area(outline));
+}
 
 bool TankGeometry::inside(const Point2& p) const {
   bool in = false;
@@ -62,7 +64,8 @@ double TankGeometry::distance_to_walls(const Point2& p) const {
     d = std::min(d, segment_distance(p, outline[i], outline[(i + 1) % n]));
   }
   for (const auto& rib : ribs) {
-    for (std::size_t i = 0; i + 1 < rib.size(); ++i) d = std::min(d, segment_distance(p, rib[i], rib[i + 1]));
+    for (std::size_t i = 0; i + 1 < rib.size(); ++i)
+      d = std::min(d, segment_distance(p, rib[i], rib[i + 1]));
   }
   return d;
 }
@@ -99,25 +102,31 @@ static std::vector<std::string> numbered_names(std::size_t count) {
 
 TankGeometry make_box_tank(const BoxTankSpec& spec) {
   TankGeometry g;
-  g.outline = {Point2(0, 0), Point2(spec.width, 0), Point2(spec.width, spec.height), Point2(0, spec.height)};
+  g.outline = {Point2(0, 0), Point2(spec.width, 0), Point2(spec.width, spec.height),
+               Point2(0, spec.height)};
   g.stations = {0.0, spec.width};
   g.compartment_names = numbered_names(1);
   return g;
 }
 
 TankGeometry make_wing_tank(const WingTankSpec& spec) {
-  if (!spec.gap_fractions.empty() && static_cast<int>(spec.gap_fractions.size()) != spec.rib_count) {
+  if (!spec.gap_fractions.empty() &&
+      static_cast<int>(spec.gap_fractions.size()) != spec.rib_count) {
     throw std::invalid_argument("wing tank: one gap fraction per rib expected");
   }
   TankGeometry g;
   const double length = spec.length;
-  g.outline = {Point2(0, 0), Point2(length, 0), Point2(length, spec.tip_height), Point2(0, spec.root_height)};
+  g.outline = {Point2(0, 0), Point2(length, 0), Point2(length, spec.tip_height),
+               Point2(0, spec.root_height)};
   const int compartments = spec.rib_count + 1;
   for (int c = 0; c <= compartments; ++c) g.stations.push_back(length * c / compartments);
   for (int r = 0; r < spec.rib_count; ++r) {
     const double x = g.stations[static_cast<std::size_t>(r) + 1];
     const double height = spec.height_at(x);
-    const double gap = (spec.gap_fractions.empty() ? spec.default_gap : spec.gap_fractions[static_cast<std::size_t>(r)]) * height;
+    const double gap =
+        (spec.gap_fractions.empty() ? spec.default_gap
+                                    : spec.gap_fractions[static_cast<std::size_t>(r)]) *
+        height;
     const double bottom = gap, top = height - gap;
     const bool has_hole = r >= spec.rib_count - spec.ribs_with_holes;
     if (has_hole) {

@@ -18,8 +18,8 @@ void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
     const double relative = f.density[i] / rho0 - 1.0;
     const double deviation = std::abs(relative);
     worst = std::max(worst, deviation);
-    const bool finite = f.position[i].allFinite() && f.velocity[i].allFinite() &&
-                        std::isfinite(f.density[i]);
+    const bool finite =
+        f.position[i].allFinite() && f.velocity[i].allFinite() && std::isfinite(f.density[i]);
     const bool inside = (f.position[i].array() >= domain_lower.array()).all() &&
                         (f.position[i].array() <= domain_upper.array()).all();
     bad = bad || !finite || !inside || !density_within_bounds(relative);

@@ -8,7 +8,11 @@ namespace sloshsph {
 template <int Dim>
 Integrator<Dim>::Integrator(const ModelParameters& model, const TimeStepControl& control,
                             const BlowUpGuard<Dim>& guard)
-    : model_(model), control_(control), guard_(guard), eos_{model.rho0, model.c0}, rates_(model),
+    : model_(model),
+      control_(control),
+      guard_(guard),
+      eos_{model.rho0, model.c0},
+      rates_(model),
       boundary_(model, TaitEos{model.rho0, model.c0}) {}
 
 template <int Dim>

@@ -8,7 +8,9 @@
 namespace sloshsph {
 namespace {
 
-Eigen::Vector3d lift(const Point2& p) { return Eigen::Vector3d(p.x(), p.y(), 0.0); }
+Eigen::Vector3d lift(const Point2& p) {
+  return Eigen::Vector3d(p.x(), p.y(), 0.0);
+}
 
 SceneInfo describe_scene(const CaseSpec& spec) {
   SceneInfo s;
@@ -69,13 +71,16 @@ TankRun::TankRun(const CaseSpec& spec)
       integrator_(spec.model, spec.time, make_guard(spec)) {
   if (spec_.model.wall_model == WallModel::adami) {
     // Enough layers that a fluid particle at the wall sees a full kernel support.
-    place_boundary_particles(spec_.geometry, spec_.model.dx, spec_.model.support() + 0.5 * spec_.model.dx,
-                             spec_.model.rho0, state_.boundary, segments_);
-    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_, /*include_outline=*/false);
+    place_boundary_particles(spec_.geometry, spec_.model.dx,
+                             spec_.model.support() + 0.5 * spec_.model.dx, spec_.model.rho0,
+                             state_.boundary, segments_);
+    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_,
+                /*include_outline=*/false);
   } else {
     place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
   }
-  const Point2 up = spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
+  const Point2 up =
+      spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
   place_fluid(spec_.geometry, spec_.fill, up, spec_.gravity, integrator_.eos(), state_.fluid);
 }
 
@@ -167,18 +172,21 @@ RunSnapshot TankRun::snapshot() const {
     const std::string key = a->checkpoint_key();
     if (!key.empty()) s.analyzers[key] = a->save_state();
   }
-  for (const auto& o : observers_) s.observer_triggers.push_back({o.trigger.start(), o.trigger.fired()});
+  for (const auto& o : observers_)
+    s.observer_triggers.push_back({o.trigger.start(), o.trigger.fired()});
   s.next_checkpoint_time = next_checkpoint_time_;
   s.wall_seconds = wall_seconds_;
   if (run_started_) {
-    s.wall_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - *run_started_).count();
+    s.wall_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - *run_started_).count();
   }
   s.steps_run = steps_run_;
   return s;
 }
 
 void TankRun::restore(const RunSnapshot& s) {
-  const auto problems = checkpoint_incompatibilities(s, spec_.resolved, state_.fluid.size(), state_.walls.size());
+  const auto problems =
+      checkpoint_incompatibilities(s, spec_.resolved, state_.fluid.size(), state_.walls.size());
   if (!problems.empty()) {
     std::string what = "the checkpoint does not fit this case:";
     for (const auto& p : problems) what += "\n  " + p;
@@ -203,7 +211,8 @@ void TankRun::restore(const RunSnapshot& s) {
     try {
       a->restore_state(s.analyzers[key]);
     } catch (const Json::exception& e) {
-      throw CheckpointError("checkpointed state of analyzer \"" + key + "\" is unreadable: " + e.what());
+      throw CheckpointError("checkpointed state of analyzer \"" + key +
+                            "\" is unreadable: " + e.what());
     }
   }
   if (!phase_started_) return;
@@ -250,7 +259,8 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
     info.step = state_.step;
     info.wall_seconds = wall_seconds_ + std::chrono::duration<double>(Clock::now() - start).count();
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    info.steps_per_second = elapsed > 0.0 ? static_cast<double>(steps_run_ - first_step) / elapsed : 0.0;
+    info.steps_per_second =
+        elapsed > 0.0 ? static_cast<double>(steps_run_ - first_step) / elapsed : 0.0;
     const double left = remaining_time();
     const double done = total_remaining - left;
     info.eta_seconds = done > 0.0 ? elapsed * left / done : 0.0;
@@ -284,10 +294,14 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
         const Point2 b = body_force_.at(state_.time);
         for (auto& a : analyzers_) a->after_step(state_, b);
         notify_observers(false);
-        if (checkpoint_plan_.every > 0.0 && state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
+        if (checkpoint_plan_.every > 0.0 &&
+            state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
             state_.time < phase.duration * (1.0 - 1e-12)) {  // the phase end writes its own
-          next_checkpoint_time_ += checkpoint_plan_.every *
-                                   std::max(1.0, std::floor((state_.time - next_checkpoint_time_) / checkpoint_plan_.every + 1.0));
+          next_checkpoint_time_ +=
+              checkpoint_plan_.every *
+              std::max(
+                  1.0,
+                  std::floor((state_.time - next_checkpoint_time_) / checkpoint_plan_.every + 1.0));
           checkpoint_to("checkpoint.h5");
         }
         report();
@@ -320,17 +334,22 @@ Json TankRun::summary() const {
   s["steps"] = state_.step;
   s["wall_seconds"] = wall_seconds_;
   s["particle_steps_per_second"] =
-      wall_seconds_ > 0.0 ? static_cast<double>(steps_run_) * static_cast<double>(state_.fluid.size()) / wall_seconds_ : 0.0;
+      wall_seconds_ > 0.0 ? static_cast<double>(steps_run_) *
+                                static_cast<double>(state_.fluid.size()) / wall_seconds_
+                          : 0.0;
   s["max_compression"] = state_.max_compression;
   s["min_dt"] = state_.min_dt;
   s["max_speed"] = state_.max_speed;
   s["c0"] = spec_.model.c0;
   s["neighbour_pairs_per_particle"] =
-      state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) / static_cast<double>(state_.fluid.size()) : 0.0;
+      state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) /
+                                static_cast<double>(state_.fluid.size())
+                          : 0.0;
   Json phases = Json::array();
   for (const auto& r : reports_) {
     Json fill = Json::object();
-    for (std::size_t c = 0; c < r.fill_fractions.size(); ++c) fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
+    for (std::size_t c = 0; c < r.fill_fractions.size(); ++c)
+      fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
     phases.push_back({{"name", r.name}, {"fill_fraction_at_end", fill}});
   }
   s["phases"] = phases;
@@ -342,21 +361,24 @@ void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory)
   const CaseSpec& spec = run.spec();
   const auto& out = spec.output;
   if (out.pressures_every > 0.0) {
-    run.add_analyzer(std::make_unique<SkinPressureSampler>(spec.geometry, run.segments(), out.pressures_every,
-                                                           directory, out.analytic_compartment));
+    run.add_analyzer(std::make_unique<SkinPressureSampler>(
+        spec.geometry, run.segments(), out.pressures_every, directory, out.analytic_compartment));
   }
   if (out.cog_every > 0.0) {
-    run.add_analyzer(std::make_unique<CentreOfGravitySampler>(spec.geometry, spec.model.rho0, out.cog_every, directory));
+    run.add_analyzer(std::make_unique<CentreOfGravitySampler>(spec.geometry, spec.model.rho0,
+                                                              out.cog_every, directory));
   }
   if (out.front_every > 0.0) {
-    run.add_analyzer(std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
+    run.add_analyzer(
+        std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
   }
   if (out.energy_every > 0.0) {
-    run.add_analyzer(std::make_unique<EnergyTracker>(spec.gravity_vector, out.energy_every, directory));
+    run.add_analyzer(
+        std::make_unique<EnergyTracker>(spec.gravity_vector, out.energy_every, directory));
   }
   if (out.profile_bins > 0) {
-    run.add_analyzer(std::make_unique<PressureProfile>(spec.geometry, spec.model.rho0, spec.gravity, spec.model.h,
-                                                       out.profile_bins, directory));
+    run.add_analyzer(std::make_unique<PressureProfile>(spec.geometry, spec.model.rho0, spec.gravity,
+                                                       spec.model.h, out.profile_bins, directory));
   }
 }
 

@@ -70,7 +70,8 @@ void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& w
       const int pieces = std::max(1, static_cast<int>(std::ceil(length / spacing - 1e-9)));
       const bool last = e + 2 == rib.size();
       for (int j = 0; j <= pieces - (last ? 0 : 1); ++j) {
-        add_wall_particle(walls, a + (static_cast<double>(j) / pieces) * (b - a), Point2::Zero(), -1);
+        add_wall_particle(walls, a + (static_cast<double>(j) / pieces) * (b - a), Point2::Zero(),
+                          -1);
       }
     }
   }

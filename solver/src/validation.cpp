@@ -128,7 +128,8 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
         const double expected = rho0 * g * depth;
         const double bottom = columns[0].back();
         const double deviation = std::abs(bottom - expected) / expected;
-        out.detail += format("; bottom pressure %.1f Pa vs rho g H = %.1f Pa (%.4f)", bottom, expected, deviation);
+        out.detail += format("; bottom pressure %.1f Pa vs rho g H = %.1f Pa (%.4f)", bottom,
+                             expected, deviation);
         out.error = std::max(out.error, deviation);
       }
     }
@@ -142,7 +143,8 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     const double period = oscillation_period(columns[0], columns[1]);
     const double reference = sloshing_period_reference(g, width, depth);
     out.error = std::abs(period - reference) / reference;
-    out.detail = format("period %.4f s vs %.4f s from omega^2 = g k tanh(k h), h = %.4f m", period, reference, depth);
+    out.detail = format("period %.4f s vs %.4f s from omega^2 = g k tanh(k h), h = %.4f m", period,
+                        reference, depth);
   } else if (metric == "free_fall") {
     const auto columns = read_columns(directory / "cog.csv", {"t", "y"});
     double worst = 0.0, scale = 0.0;

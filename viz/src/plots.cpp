@@ -241,11 +241,11 @@ void plot_analytic_check(OffscreenContext& context, const CsvTable& table,
   render_scene(context, chart, size, png);
 }
 
-void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, const CurveChart& style,
-                 const std::filesystem::path& png, PlotSize size) {
+void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves,
+                 const CurveChart& style, const std::filesystem::path& png, PlotSize size) {
   // Ten categorical colours, one per curve (wrapping beyond ten).
   static constexpr unsigned char palette[10][3] = {
-      {31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
+      {31, 119, 180}, {255, 127, 14},  {44, 160, 44},   {214, 39, 40},  {148, 103, 189},
       {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
   vtkNew<vtkChartXY> chart;
   const int font = std::max(12, size.height / 40);
@@ -258,7 +258,8 @@ void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, co
     for (std::size_t i = 0; i < curve.y.size() && i < curve.x.size(); ++i) {
       // Log axes cannot show zero, negative or NaN values; such points are left out.
       const bool drawable = std::isfinite(curve.x[i]) && std::isfinite(curve.y[i]) &&
-                            (!style.log_x || curve.x[i] > 0.0) && (!style.log_y || curve.y[i] > 0.0);
+                            (!style.log_x || curve.x[i] > 0.0) &&
+                            (!style.log_y || curve.y[i] > 0.0);
       if (!drawable) continue;
       x->InsertNextValue(curve.x[i]);
       y->InsertNextValue(curve.y[i]);
@@ -302,7 +303,8 @@ void plot_error_vs_runtime(OffscreenContext& context, const std::vector<Curve>& 
     }
     decades.push_back(d);
   }
-  plot_curves(context, decades, {"Error against run time", "log10 wall time [s]", "log10 error norm"}, png, size);
+  plot_curves(context, decades,
+              {"Error against run time", "log10 wall time [s]", "log10 error norm"}, png, size);
 }
 
 }  // namespace sloshsph::viz

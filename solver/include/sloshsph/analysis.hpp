@@ -1,11 +1,6 @@
 #pragma once
 // Analyzers: solver-side observers that see the full state after every step (so they can
 // average over a sampling window) and write time histories. None of them changes the state.
-#include "sloshsph/case.hpp"
-#include "sloshsph/config.hpp"
-#include "sloshsph/scene.hpp"
-#include "sloshsph/state.hpp"
-
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +8,11 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "sloshsph/case.hpp"
+#include "sloshsph/config.hpp"
+#include "sloshsph/scene.hpp"
+#include "sloshsph/state.hpp"
 
 namespace sloshsph {
 
@@ -68,7 +68,8 @@ CompartmentTally tally_compartments(const TankGeometry& geometry, const Particle
 class SkinPressureSampler final : public Analyzer {
  public:
   SkinPressureSampler(const TankGeometry& geometry, std::vector<SkinSegment> segments, double every,
-                      const std::filesystem::path& directory, const std::string& analytic_compartment);
+                      const std::filesystem::path& directory,
+                      const std::string& analytic_compartment);
   void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
   void after_step(const SimulationState<2>& state, const Point2& body_force) override;
   void summarise(Json& summary) const override;
@@ -180,7 +181,9 @@ class PressureProfile final : public Analyzer {
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "profile"; }
   Json save_state() const override { return {{"worst_deviation", worst_deviation_}}; }
-  void restore_state(const Json& saved) override { worst_deviation_ = saved.at("worst_deviation").get<double>(); }
+  void restore_state(const Json& saved) override {
+    worst_deviation_ = saved.at("worst_deviation").get<double>();
+  }
 
  private:
   const TankGeometry& geometry_;

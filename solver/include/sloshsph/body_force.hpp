@@ -1,13 +1,13 @@
 #pragma once
 // Body force per unit mass in the tank frame: gravity minus the tank's own acceleration.
 // The tank acceleration is data: one scalar signal of time per axis.
-#include "sloshsph/types.hpp"
-
 #include <array>
 #include <cmath>
 #include <memory>
 #include <numbers>
 #include <vector>
+
+#include "sloshsph/types.hpp"
 
 namespace sloshsph {
 
@@ -25,8 +25,12 @@ class ZeroSignal final : public Signal {
 // amplitude exp(-t / decay_time) sin(2 pi f t + phase)^exponent, zero before t = 0.
 class DecayingSinusoid final : public Signal {
  public:
-  DecayingSinusoid(double amplitude, double frequency, double decay_time, double phase, int exponent)
-      : amplitude_(amplitude), frequency_(frequency), decay_time_(decay_time), phase_(phase),
+  DecayingSinusoid(double amplitude, double frequency, double decay_time, double phase,
+                   int exponent)
+      : amplitude_(amplitude),
+        frequency_(frequency),
+        decay_time_(decay_time),
+        phase_(phase),
         exponent_(exponent) {}
   double value(double t) const override {
     if (t < 0.0) return 0.0;
@@ -43,7 +47,8 @@ class DecayingSinusoid final : public Signal {
 // A constant from t = start on, reached over a linear ramp (ramp 0: a true step).
 class StepSignal final : public Signal {
  public:
-  StepSignal(double amplitude, double start, double ramp) : amplitude_(amplitude), start_(start), ramp_(ramp) {}
+  StepSignal(double amplitude, double start, double ramp)
+      : amplitude_(amplitude), start_(start), ramp_(ramp) {}
   double value(double t) const override {
     if (t < start_) return 0.0;
     if (ramp_ <= 0.0 || t >= start_ + ramp_) return amplitude_;
@@ -69,7 +74,8 @@ template <int Dim>
 class BodyForce {
  public:
   BodyForce() { tank_acceleration_.fill(std::make_shared<ZeroSignal>()); }
-  BodyForce(const Vec<Dim>& gravity, std::array<std::shared_ptr<const Signal>, Dim> tank_acceleration)
+  BodyForce(const Vec<Dim>& gravity,
+            std::array<std::shared_ptr<const Signal>, Dim> tank_acceleration)
       : gravity_(gravity), tank_acceleration_(std::move(tank_acceleration)) {}
 
   const Vec<Dim>& gravity() const { return gravity_; }

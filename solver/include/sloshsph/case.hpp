@@ -1,18 +1,18 @@
 #pragma once
 // A case file, validated and resolved: every parameter with its default filled in and every
 // derived value (dx, h, c0, wall strength, particle counts) computed, ready to build a run.
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/config.hpp"
 #include "sloshsph/geometry.hpp"
 #include "sloshsph/integrator.hpp"
 #include "sloshsph/model.hpp"
 #include "sloshsph/scene.hpp"
-
-#include <filesystem>
-#include <functional>
-#include <memory>
-#include <string>
-#include <vector>
 
 namespace sloshsph {
 
@@ -28,12 +28,12 @@ struct PhaseSpec {
 };
 
 struct OutputSpec {
-  double log_interval = 10.0;     // seconds of wall time between log lines when not a terminal
-  double pressures_every = 0.0;   // 0: not written
+  double log_interval = 10.0;    // seconds of wall time between log lines when not a terminal
+  double pressures_every = 0.0;  // 0: not written
   double cog_every = 0.0;
   double front_every = 0.0;
   double energy_every = 0.0;
-  int profile_bins = 0;           // hydrostatic pressure profile at the end; 0: not written
+  int profile_bins = 0;              // hydrostatic pressure profile at the end; 0: not written
   std::string analytic_compartment;  // e.g. "C01": full-compartment check; empty: none
   bool checkpoints = true;           // phase-end and on-interrupt checkpoints (run command)
   double checkpoint_every = 0.0;     // simulated seconds between periodic checkpoints; 0: none
@@ -42,11 +42,11 @@ struct OutputSpec {
 // How `sloshsph validate` uses a case: which error metric against which analytic reference,
 // at which resolutions, and the bound its quick (coarsest) run must meet.
 struct ValidationSpec {
-  std::string suite;                 // "validation" or "stress"; empty: not a validation case
-  std::string metric;                // see validation.hpp
-  std::vector<double> resolutions;   // dx values, coarsest first
-  double bound = 0.0;                // largest acceptable error of the quick run
-  double quick_duration = 0.0;       // quick runs stop each phase at this time (0: full length)
+  std::string suite;                // "validation" or "stress"; empty: not a validation case
+  std::string metric;               // see validation.hpp
+  std::vector<double> resolutions;  // dx values, coarsest first
+  double bound = 0.0;               // largest acceptable error of the quick run
+  double quick_duration = 0.0;      // quick runs stop each phase at this time (0: full length)
 };
 
 struct CaseSpec {

@@ -5,9 +5,8 @@
 // the node remembers what it read so that finish() can reject unknown keys, and it writes the
 // value actually used (default or given) into a parallel "resolved" tree that the run echoes
 // back as resolved.json.
-#include <nlohmann/json.hpp>
-
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -18,7 +17,8 @@ namespace sloshsph {
 // std::map-backed, so references to child objects stay valid while siblings are added.
 using Json = nlohmann::json;
 
-// A problem in the case file. path is the JSON path ("/sph/dx"); the message says what was expected.
+// A problem in the case file. path is the JSON path ("/sph/dx"); the message says what was
+// expected.
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(const std::string& path, const std::string& what)
@@ -37,9 +37,13 @@ struct Range {
 
   static Range any() { return {}; }
   static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range non_negative() {
+    return {0.0, std::numeric_limits<double>::infinity(), false, false};
+  }
   static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-  static Range at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range at_least(double lo) {
+    return {lo, std::numeric_limits<double>::infinity(), false, false};
+  }
   bool contains(double v) const;
   std::string describe() const;
 };

@@ -16,7 +16,9 @@ struct TaitEos {
     const double r3 = r2 * r;
     return p0() * (r3 * r3 * r - 1.0);  // gamma = 7 by multiplication, not pow()
   }
-  double density(double pressure) const { return rho0 * std::pow(1.0 + pressure / p0(), 1.0 / gamma); }
+  double density(double pressure) const {
+    return rho0 * std::pow(1.0 + pressure / p0(), 1.0 / gamma);
+  }
 };
 
 }  // namespace sloshsph

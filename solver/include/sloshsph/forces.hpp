@@ -2,9 +2,9 @@
 // Force terms as small composable pieces. Each term sees one fluid-fluid pair (a, b) through
 // PairState, computed once per pair by the rate loop, and returns its contribution to a's
 // rates. Terms hold only their own coefficients.
-#include "sloshsph/types.hpp"
-
 #include <cmath>
+
+#include "sloshsph/types.hpp"
 
 namespace sloshsph {
 

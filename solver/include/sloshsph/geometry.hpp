@@ -2,7 +2,6 @@
 // 2-D tank geometry: a closed outline polygon, internal ribs, and the span stations that
 // split the tank into compartments. Generators build the standard shapes from a few numbers.
 #include <Eigen/Core>
-
 #include <string>
 #include <vector>
 
@@ -12,8 +11,8 @@ using Point2 = Eigen::Vector2d;
 using Polyline2 = std::vector<Point2>;
 
 struct TankGeometry {
-  Polyline2 outline;            // closed polygon, counter-clockwise, last vertex != first
-  std::vector<Polyline2> ribs;  // internal wall pieces, open polylines
+  Polyline2 outline;             // closed polygon, counter-clockwise, last vertex != first
+  std::vector<Polyline2> ribs;   // internal wall pieces, open polylines
   std::vector<double> stations;  // compartment c spans stations[c] <= x < stations[c + 1]
   std::vector<std::string> compartment_names;
 
@@ -40,13 +39,13 @@ TankGeometry make_box_tank(const BoxTankSpec& spec);
 // equally spaced with gaps at both skins, lightening holes at mid-height in the outboard ribs.
 struct WingTankSpec {
   double length = 9.0;
-  double root_height = 0.60;   // inboard end (x = 0)
-  double tip_height = 0.40;    // outboard end (x = length)
+  double root_height = 0.60;  // inboard end (x = 0)
+  double tip_height = 0.40;   // outboard end (x = length)
   int rib_count = 9;
   std::vector<double> gap_fractions;  // per rib, of the local rib height; empty: default_gap
   double default_gap = 0.06;
-  int ribs_with_holes = 4;            // counted from the outboard end
-  double hole_fraction = 0.06;        // hole height as a fraction of the local rib height
+  int ribs_with_holes = 4;      // counted from the outboard end
+  double hole_fraction = 0.06;  // hole height as a fraction of the local rib height
   double height_at(double x) const { return root_height + (tip_height - root_height) * x / length; }
 };
 TankGeometry make_wing_tank(const WingTankSpec& spec);

@@ -1,9 +1,9 @@
 #pragma once
 // Blow-up guard: stops a run that has gone unphysical, naming where and what.
-#include "sloshsph/state.hpp"
-
 #include <stdexcept>
 #include <string>
+
+#include "sloshsph/state.hpp"
 
 namespace sloshsph {
 
@@ -18,7 +18,7 @@ struct BlowUpGuard {
   double max_density_deviation = 0.10;  // rho/rho0 - 1 above this stops the run
   // Spray thrown off a slam keeps the density it had as it left (continuity), below rho0; only
   // a deficit far past any compression the case can produce means trouble.
-  double max_density_deficit = 0.30;    // 1 - rho/rho0 above this stops the run
+  double max_density_deficit = 0.30;  // 1 - rho/rho0 above this stops the run
   bool density_within_bounds(double relative) const {
     return relative <= max_density_deviation && -relative <= max_density_deficit;
   }

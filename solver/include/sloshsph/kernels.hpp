@@ -2,10 +2,10 @@
 // Smoothing kernels as small value types with compact support 2h. gradient(r_vec, r) returns
 // grad_a W(r_a - r_b) for r_vec = r_a - r_b; factor(r) is (dW/dr) / r so that the gradient is
 // factor * r_vec, which lets pair loops skip a division.
-#include "sloshsph/types.hpp"
-
 #include <numbers>
 #include <variant>
+
+#include "sloshsph/types.hpp"
 
 namespace sloshsph {
 

@@ -10,12 +10,12 @@ enum class WallModel { lennard_jones, adami };
 
 struct ModelParameters {
   KernelType kernel = KernelType::wendland_c2;
-  double dx = 0.01;        // initial particle spacing
-  double h = 0.013;        // smoothing length
-  double rho0 = 1000.0;    // reference density
-  double c0 = 20.0;        // numerical speed of sound
-  double alpha = 0.02;     // Monaghan artificial viscosity
-  double mu = 0.0;         // dynamic viscosity for the laminar term (Pa s)
+  double dx = 0.01;      // initial particle spacing
+  double h = 0.013;      // smoothing length
+  double rho0 = 1000.0;  // reference density
+  double c0 = 20.0;      // numerical speed of sound
+  double alpha = 0.02;   // Monaghan artificial viscosity
+  double mu = 0.0;       // dynamic viscosity for the laminar term (Pa s)
   bool density_diffusion = false;
   double delta = 0.1;
   bool hydrostatic_correction = true;

@@ -1,8 +1,8 @@
 #pragma once
 // Analyzer role (HOOMD-blue): something that looks at the run on a trigger and never changes it.
-#include "sloshsph/view.hpp"
-
 #include <memory>
+
+#include "sloshsph/view.hpp"
 
 namespace sloshsph {
 

@@ -1,10 +1,10 @@
 #pragma once
 // Particle state as a structure of arrays. One array per quantity, all of the same length.
-#include "sloshsph/types.hpp"
-#include "sloshsph/view.hpp"
-
 #include <cstddef>
 #include <vector>
+
+#include "sloshsph/types.hpp"
+#include "sloshsph/view.hpp"
 
 namespace sloshsph {
 

@@ -1,13 +1,6 @@
 #pragma once
 // A run of one case: builds the particles, then takes the phases in order, stepping the
 // integrator and calling analyzers every step and observers on their triggers.
-#include "sloshsph/analysis.hpp"
-#include "sloshsph/case.hpp"
-#include "sloshsph/checkpoint.hpp"
-#include "sloshsph/integrator.hpp"
-#include "sloshsph/observer.hpp"
-#include "sloshsph/state.hpp"
-
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -16,6 +9,13 @@
 #include <optional>
 #include <vector>
 
+#include "sloshsph/analysis.hpp"
+#include "sloshsph/case.hpp"
+#include "sloshsph/checkpoint.hpp"
+#include "sloshsph/integrator.hpp"
+#include "sloshsph/observer.hpp"
+#include "sloshsph/state.hpp"
+
 namespace sloshsph {
 
 struct ProgressInfo {
@@ -23,9 +23,9 @@ struct ProgressInfo {
   std::size_t phase_index = 0, phase_count = 0;
   double time = 0.0, duration = 0.0;  // on the phase clock
   std::uint64_t step = 0;
-  double wall_seconds = 0.0;          // since run() started
+  double wall_seconds = 0.0;  // since run() started
   double steps_per_second = 0.0;
-  double eta_seconds = 0.0;           // for the remaining phases
+  double eta_seconds = 0.0;  // for the remaining phases
   std::size_t particles = 0;
 };
 using ProgressCallback = std::function<void(const ProgressInfo&)>;
@@ -50,7 +50,9 @@ class TankRun {
   const std::vector<SkinSegment>& segments() const { return segments_; }
   std::size_t current_phase() const { return phase_index_; }
 
-  void add_analyzer(std::unique_ptr<Analyzer> analyzer) { analyzers_.push_back(std::move(analyzer)); }
+  void add_analyzer(std::unique_ptr<Analyzer> analyzer) {
+    analyzers_.push_back(std::move(analyzer));
+  }
   void add_observer(ScheduledObserver observer) { observers_.push_back(std::move(observer)); }
   // Checked every step; when set, run() returns early with the state consistent.
   void set_stop_flag(const std::atomic<bool>* flag) { stop_flag_ = flag; }
@@ -61,7 +63,9 @@ class TankRun {
   void set_checkpoint_plan(CheckpointPlan plan) { checkpoint_plan_ = std::move(plan); }
   // Everything needed to continue this run, as write_checkpoint() stores it.
   RunSnapshot snapshot() const;
-  void save_checkpoint(const std::filesystem::path& file) const { write_checkpoint(file, snapshot()); }
+  void save_checkpoint(const std::filesystem::path& file) const {
+    write_checkpoint(file, snapshot());
+  }
   // Continues from a checkpoint instead of the initial fill. Attach analyzers and observers
   // first: their saved state is applied to those attached now. Throws CheckpointError listing
   // every way in which the checkpoint's case is incompatible with this one.

@@ -1,13 +1,13 @@
 #pragma once
 // Turning a tank geometry into particles: wall particles along every wall line, and fluid
 // particles on a lattice filling the tank to a level or in given blocks.
-#include "sloshsph/eos.hpp"
-#include "sloshsph/geometry.hpp"
-#include "sloshsph/particles.hpp"
-
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "sloshsph/eos.hpp"
+#include "sloshsph/geometry.hpp"
+#include "sloshsph/particles.hpp"
 
 namespace sloshsph {
 
@@ -34,7 +34,8 @@ void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& w
 // normal of its nearest outline edge and, on a skin, that skin's segment. Ribs stay
 // Lennard-Jones lines (they are thinner than the support).
 void place_boundary_particles(const TankGeometry& geometry, double dx, double thickness,
-                              double rho0, ParticleSet<2>& walls, std::vector<SkinSegment>& segments);
+                              double rho0, ParticleSet<2>& walls,
+                              std::vector<SkinSegment>& segments);
 
 struct Block {
   Point2 lower, upper;
@@ -42,9 +43,9 @@ struct Block {
 
 struct FillSpec {
   double dx = 0.01;
-  double clearance = 0.005;         // minimum distance from any wall
-  std::optional<double> fraction;   // fill the tank to this fraction of its area...
-  std::vector<Block> blocks;        // ...or fill these rectangles
+  double clearance = 0.005;        // minimum distance from any wall
+  std::optional<double> fraction;  // fill the tank to this fraction of its area...
+  std::vector<Block> blocks;       // ...or fill these rectangles
   // Initial free surface tilted from level by this slope (rise per unit length toward +x),
   // e.g. to start a sloshing mode; fraction fills only.
   double surface_slope = 0.0;
@@ -52,7 +53,7 @@ struct FillSpec {
 
 struct FillResult {
   std::size_t particles = 0;
-  double level = 0.0;        // free-surface level along `up`
+  double level = 0.0;         // free-surface level along `up`
   double fluid_height = 0.0;  // extent of the fluid along `up`
 };
 

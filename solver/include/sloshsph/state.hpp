@@ -1,7 +1,7 @@
 #pragma once
-#include "sloshsph/particles.hpp"
-
 #include <cstdint>
+
+#include "sloshsph/particles.hpp"
 
 namespace sloshsph {
 
@@ -9,14 +9,15 @@ namespace sloshsph {
 template <int Dim>
 struct SimulationState {
   ParticleSet<Dim> fluid;
-  ParticleSet<Dim> walls;     // Lennard-Jones wall particles
-  ParticleSet<Dim> boundary;  // dummy boundary particles (Adami wall model); static, rebuilt from the case
-  double time = 0.0;          // time on the current phase's clock
-  std::uint64_t step = 0;     // steps taken in the whole run
-  double dt = 0.0;            // the last step's dt
+  ParticleSet<Dim> walls;  // Lennard-Jones wall particles
+  ParticleSet<Dim>
+      boundary;       // dummy boundary particles (Adami wall model); static, rebuilt from the case
+  double time = 0.0;  // time on the current phase's clock
+  std::uint64_t step = 0;        // steps taken in the whole run
+  double dt = 0.0;               // the last step's dt
   double max_compression = 0.0;  // largest |rho/rho0 - 1| seen so far
-  double min_dt = 0.0;        // smallest dt taken so far (0: none yet)
-  double max_speed = 0.0;     // largest fluid speed seen so far (check against c0 / 10)
+  double min_dt = 0.0;           // smallest dt taken so far (0: none yet)
+  double max_speed = 0.0;        // largest fluid speed seen so far (check against c0 / 10)
 };
 
 }  // namespace sloshsph

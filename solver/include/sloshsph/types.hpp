@@ -1,6 +1,5 @@
 #pragma once
 #include <Eigen/Core>
-
 #include <cstdint>
 
 namespace sloshsph {

@@ -1,20 +1,20 @@
 #pragma once
 // Error metrics of the validation cases against analytic references, and the stability
 // figures of the stress cases, computed after a run from its state and output files.
-#include "sloshsph/run.hpp"
-
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "sloshsph/run.hpp"
+
 namespace sloshsph {
 
 struct ValidationOutcome {
-  double error = 0.0;            // the metric's error norm (NaN if it could not be computed)
-  std::string detail;            // what was compared, in words and numbers
+  double error = 0.0;              // the metric's error norm (NaN if it could not be computed)
+  std::string detail;              // what was compared, in words and numbers
   std::size_t particles_lost = 0;  // fluid particles outside the tank polygon
-  double max_kinetic = 0.0;      // J per unit depth
-  double energy_change = 0.0;    // change of kinetic + potential energy over the run (J)
+  double max_kinetic = 0.0;        // J per unit depth
+  double energy_change = 0.0;      // change of kinetic + potential energy over the run (J)
 };
 
 // metric: hydrostatic_profile | full_compartment | sloshing_period | free_fall | still_water |

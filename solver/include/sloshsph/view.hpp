@@ -2,7 +2,6 @@
 // Read-only views of the solver's state for observers (analysis, VTK export, rendering).
 // Observers see the run through these and never change it; the solver never knows who looks.
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -16,19 +15,19 @@ namespace sloshsph {
 struct ParticleView {
   int dim = 2;
   std::size_t count = 0;
-  const double* position = nullptr;  // count * dim
-  const double* velocity = nullptr;  // count * dim
-  const double* density = nullptr;   // count
-  const double* pressure = nullptr;  // count
-  const double* mass = nullptr;      // count
+  const double* position = nullptr;      // count * dim
+  const double* velocity = nullptr;      // count * dim
+  const double* density = nullptr;       // count
+  const double* pressure = nullptr;      // count
+  const double* mass = nullptr;          // count
   const std::int32_t* origin = nullptr;  // compartment index the particle started in, -1 if none
   const std::int64_t* id = nullptr;      // stable particle id
 };
 
 struct CompartmentInfo {
-  std::string name;                       // "C01" ... "C10"
-  std::vector<Eigen::Vector3d> outline;   // closed polygon (z = 0 in 2-D)
-  Eigen::Vector3d lower{0, 0, 0};         // bounding box
+  std::string name;                      // "C01" ... "C10"
+  std::vector<Eigen::Vector3d> outline;  // closed polygon (z = 0 in 2-D)
+  Eigen::Vector3d lower{0, 0, 0};        // bounding box
   Eigen::Vector3d upper{0, 0, 0};
 };
 
@@ -43,8 +42,8 @@ struct SceneInfo {
 };
 
 struct FrameState {
-  double time = 0.0;          // simulated time in the current phase's clock (s)
-  std::string phase;          // "settle", "gust", "run"
+  double time = 0.0;  // simulated time in the current phase's clock (s)
+  std::string phase;  // "settle", "gust", "run"
   std::size_t step = 0;
   ParticleView fluid;
   Eigen::Vector3d centre_of_gravity{0, 0, 0};

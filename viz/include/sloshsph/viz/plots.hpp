@@ -43,8 +43,9 @@ struct CurveChart {
   std::string title, x_title, y_title;
   bool log_x = false, log_y = false;
 };
-void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves, const CurveChart& chart,
-                 const std::filesystem::path& png, PlotSize size = {1200, 800});
+void plot_curves(OffscreenContext& context, const std::vector<Curve>& curves,
+                 const CurveChart& chart, const std::filesystem::path& png,
+                 PlotSize size = {1200, 800});
 
 // Validation: error norm against wall time, both axes logarithmic (x = wall s, y = error).
 void plot_error_vs_runtime(OffscreenContext& context, const std::vector<Curve>& curves,
