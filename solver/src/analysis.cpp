@@ -9,6 +9,14 @@
 namespace sloshsph {
 namespace {
 
+// The samplers' clock: true once `time` reaches `next`, which then moves past `time` by whole
+// periods (a long step may skip a sample; it never repeats one).
+bool sample_due(double time, double every, double& next) {
+  if (time < next - 1e-9 * every) return false;
+  next += every * std::max(1.0, std::floor((time - next) / every + 1.0));
+  return true;
+}
+
 std::ofstream open_csv(const std::filesystem::path& file) {
   std::ofstream out(file);
   if (!out) throw std::runtime_error("cannot write " + file.string());
@@ -275,8 +283,7 @@ void CentreOfGravitySampler::begin_phase(const PhaseSpec& phase, const Simulatio
 }
 
 void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!recording_ || state.time < next_ - 1e-9 * every_) return;
-  next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
+  if (!recording_ || !sample_due(state.time, every_, next_)) return;
   const CompartmentTally t = tally_compartments(geometry_, state.fluid);
   const Point2 cog = t.total_moment / t.total_mass;
   std::ofstream& cog_csv = cog_csv_.out();
@@ -340,8 +347,7 @@ void SurgeFrontTracker::begin_phase(const PhaseSpec& phase, const SimulationStat
 }
 
 void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!recording_ || state.time < next_ - 1e-9 * every_) return;
-  next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
+  if (!recording_ || !sample_due(state.time, every_, next_)) return;
   const auto& f = state.fluid;
   double xmin = std::numeric_limits<double>::infinity();
   for (const auto& p : f.position) xmin = std::min(xmin, p.x());
@@ -399,8 +405,7 @@ void EnergyTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>
 }
 
 void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
-  if (state.time < next_ - 1e-9 * every_) return;
-  next_ += every_ * std::max(1.0, std::floor((state.time - next_) / every_ + 1.0));
+  if (!sample_due(state.time, every_, next_)) return;
   const Energy e = fluid_energy(state.fluid, gravity_);
   csv_.out() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential << '\n';
   csv_.out().flush();

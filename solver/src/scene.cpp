@@ -23,14 +23,17 @@ std::vector<SkinSegment> skin_segments(const TankGeometry& geometry) {
 
 namespace {
 
-void add_wall_particle(ParticleSet<2>& walls, const Point2& x, const Point2& normal, int segment) {
+// Appends one wall particle and returns its index.
+std::size_t add_wall_particle(ParticleSet<2>& walls, const Point2& x, const Point2& normal,
+                              int segment, ParticleKind kind = ParticleKind::wall) {
   const std::size_t i = walls.size();
   walls.resize(i + 1);
   walls.position[i] = x;
   walls.normal[i] = normal;
-  walls.kind[i] = ParticleKind::wall;
+  walls.kind[i] = kind;
   walls.segment[i] = segment;
   walls.id[i] = static_cast<std::int64_t>(i);
+  return i;
 }
 
 }  // namespace
@@ -108,15 +111,9 @@ void place_boundary_particles(const TankGeometry& geometry, double dx, double th
             Point2(std::clamp(p.x(), geometry.stations.front(), geometry.stations.back()), p.y()));
         if (c >= 0) segment = 2 * c + (normal.y() < 0.0 ? 0 : 1);
       }
-      const std::size_t k = walls.size();
-      walls.resize(k + 1);
-      walls.position[k] = p;
-      walls.normal[k] = normal;
-      walls.kind[k] = ParticleKind::boundary;
-      walls.segment[k] = segment;
+      const std::size_t k = add_wall_particle(walls, p, normal, segment, ParticleKind::boundary);
       walls.mass[k] = rho0 * dx * dx;
       walls.density[k] = rho0;
-      walls.id[k] = static_cast<std::int64_t>(k);
     }
   }
   // Skin lengths: the outline length inside each compartment's stations, as measured by the
