@@ -101,7 +101,10 @@ int bench_command(const std::vector<std::string>& args) {
     for (const int threads : arguments.threads) {
       omp_set_num_threads(threads);
       const auto start = Clock::now();
+      const std::uint64_t builds_before = run.integrator().rates().neighbours().build_count();
       run.run({}, arguments.steps);
+      const std::uint64_t builds =
+          run.integrator().rates().neighbours().build_count() - builds_before;
       const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
       const double steps = static_cast<double>(arguments.steps);
       const double rate = steps * static_cast<double>(fluid) / seconds;
@@ -110,6 +113,11 @@ int bench_command(const std::vector<std::string>& args) {
       std::printf("%8d %7llu %10.3f %22.4e %19.2f %20.4e\n", threads,
                   static_cast<unsigned long long>(arguments.steps), seconds, rate,
                   pairs / static_cast<double>(fluid), pairs * steps / seconds);
+      std::printf("%8s neighbour candidates found %llu times in %llu steps, %.2f per particle\n",
+                  "", static_cast<unsigned long long>(builds),
+                  static_cast<unsigned long long>(arguments.steps),
+                  static_cast<double>(run.integrator().rates().neighbours().candidate_count()) /
+                      static_cast<double>(fluid));
       if (first_rate == 0.0) {
         first_rate = rate;
       } else {

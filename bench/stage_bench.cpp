@@ -1,5 +1,6 @@
 // Time per stage of a step of the 80 % wing tank at full resolution, on 1 and 2 threads:
-// neighbour search (cell list, reorder, neighbour list), density-rate loop, acceleration loop,
+// neighbour search (cell list, reorder, Verlet candidates, the list refreshed from them, which
+// is all most steps do), density-rate loop, acceleration loop,
 // kicks and drift, time-step control and the blow-up guard, and the whole step.
 //
 //   sloshsph_stage_bench [--case=FILE] [--set=key=value ...] [--settle_steps=N] [benchmark flags]
@@ -56,16 +57,19 @@ void prepare(StageFixture& f, const BenchOptions& options) {
   f.integrator->initialise(f.state, f.body_force);
   f.dt = f.integrator->stable_dt(f.state);
   f.rates = std::make_unique<RateEvaluator<2>>(f.spec.model);
-  f.fluid_cells.build(f.state.fluid.position, f.spec.model.support(),
+  f.fluid_cells.build(f.state.fluid.position,
+                      f.spec.model.support() + f.integrator->neighbour_skin(),
                       Integrator<2>::fluid_cells_per_support);
   f.wall_cells.build(f.state.walls.position, f.rates->wall_interaction_radius());
-  f.rates->build_neighbours(f.state.fluid, f.fluid_cells);
+  f.rates->build_neighbours(f.state.fluid, f.fluid_cells, f.integrator->neighbour_skin());
+  const double n = static_cast<double>(f.state.fluid.size());
   std::printf(
-      "stage bench %s: %zu fluid + %zu wall particles after %llu settling steps, %.2f pairs per "
-      "particle\n",
+      "stage bench %s: %zu fluid + %zu wall particles after %llu settling steps, %.2f pairs and "
+      "%.2f candidates per particle\n",
       f.spec.name.c_str(), f.state.fluid.size(), f.state.walls.size(),
       static_cast<unsigned long long>(options.settle_steps),
-      static_cast<double>(f.rates->last_pair_count()) / static_cast<double>(f.state.fluid.size()));
+      static_cast<double>(f.rates->last_pair_count()) / n,
+      static_cast<double>(f.rates->neighbours().candidate_count()) / n);
 }
 
 // Registers stage as a benchmark on 1 and 2 threads, counting particles per second.
@@ -87,7 +91,8 @@ void add_stage(const std::string& name, StageFixture& f, Stage stage) {
 
 void register_stages(StageFixture& f) {
   add_stage("cell_list_build", f, [](StageFixture& x) {
-    x.fluid_cells.build(x.state.fluid.position, x.spec.model.support(),
+    x.fluid_cells.build(x.state.fluid.position,
+                        x.spec.model.support() + x.integrator->neighbour_skin(),
                         Integrator<2>::fluid_cells_per_support);
   });
   add_stage("reorder_by_cell", f, [](StageFixture& x) {
@@ -95,8 +100,11 @@ void register_stages(StageFixture& f) {
     x.state.fluid.permute(x.fluid_cells.sorted(), x.scratch);
     benchmark::DoNotOptimize(x.scratch.position.data());
   });
-  add_stage("neighbour_list_build", f,
-            [](StageFixture& x) { x.rates->build_neighbours(x.state.fluid, x.fluid_cells); });
+  add_stage("neighbour_candidates_and_list", f, [](StageFixture& x) {
+    x.rates->build_neighbours(x.state.fluid, x.fluid_cells, x.integrator->neighbour_skin());
+  });
+  add_stage("neighbour_list_refresh", f,
+            [](StageFixture& x) { x.rates->refresh_neighbours(x.state.fluid); });
   add_stage("density_rate", f, [](StageFixture& x) {
     x.rates->evaluate_density_rate(x.state.fluid, x.body_force.at(0.0));
   });

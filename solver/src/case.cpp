@@ -282,6 +282,9 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.time.max_dt = time.number("max_dt", 1e-3, Range::positive());
     spec.time.reorder_every = static_cast<int>(
         time.integer("reorder_every", spec.time.reorder_every, Range::closed(0, 1e6)));
+    // Verlet skin of the neighbour candidates (0: searched every step); cost only, not results.
+    spec.time.neighbour_skin_over_h = time.number(
+        "neighbour_skin_over_h", spec.time.neighbour_skin_over_h, Range::closed(0.0, 1.0));
     time.derived("cfl_dt_at_rest", spec.time.cfl * spec.model.h / spec.model.c0);
     time.finish();
   }

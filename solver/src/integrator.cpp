@@ -30,16 +30,40 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
     wall_cells_.build(state.walls.position, rates_.wall_interaction_radius());
     walls_indexed_ = true;
   }
-  fluid_cells_.build(state.fluid.position, model_.support(), fluid_cells_per_support);
-  const bool reorder = control_.reorder_every > 0 &&
-                       state.step % static_cast<std::uint64_t>(control_.reorder_every) == 0;
-  if (reorder) {
+  if (reorder_step(state)) {
     // Particles that are close in space become close in memory: the pair loop then streams.
+    // Cells of the support alone, so that the order (and with it every sum) is the same for
+    // any skin.
+    fluid_cells_.build(state.fluid.position, model_.support(), fluid_cells_per_support);
     state.fluid.permute(fluid_cells_.sorted(), scratch_);
     std::swap(state.fluid, scratch_);
-    fluid_cells_.build(state.fluid.position, model_.support(), fluid_cells_per_support);
   }
-  rates_.build_neighbours(state.fluid, fluid_cells_);
+  fluid_cells_.build(state.fluid.position, model_.support() + neighbour_skin(),
+                     fluid_cells_per_support);
+  rates_.build_neighbours(state.fluid, fluid_cells_, neighbour_skin());
+  neighbours_step_ = state.step;
+  neighbours_particles_ = state.fluid.size();
+  neighbours_built_ = true;
+}
+
+template <int Dim>
+bool Integrator<Dim>::reorder_step(const SimulationState<Dim>& state) const {
+  return control_.reorder_every > 0 &&
+         state.step % static_cast<std::uint64_t>(control_.reorder_every) == 0;
+}
+
+template <int Dim>
+void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
+  if (!walls_indexed_ || reorder_step(state) || rates_.neighbours_need_rebuild(state.fluid)) {
+    rebuild_neighbours(state);
+    return;
+  }
+  // The Adami boundary gathers from the fluid cells on the current positions.
+  if (state.boundary.size() > 0) {
+    fluid_cells_.build(state.fluid.position, model_.support() + neighbour_skin(),
+                       fluid_cells_per_support);
+  }
+  rates_.refresh_neighbours(state.fluid);
   neighbours_step_ = state.step;
   neighbours_particles_ = state.fluid.size();
   neighbours_built_ = true;
@@ -122,7 +146,7 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   drift(state.fluid, dt);
   state.time += dt;
   state.step += 1;
-  rebuild_neighbours(state);
+  update_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
   boundary_.extrapolate(state.boundary, state.fluid, fluid_cells_, b);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);

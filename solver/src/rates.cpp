@@ -126,12 +126,20 @@ Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Ne
 
 template <int Dim>
 void RateEvaluator<Dim>::build_neighbours(const ParticleSet<Dim>& fluid,
-                                          const CellList<Dim>& fluid_cells) {
+                                          const CellList<Dim>& fluid_cells, double skin) {
+  if (!(skin >= 0.0)) throw std::invalid_argument("neighbour skin must be non-negative");
+  skin_ = skin;
+  neighbours_.build_candidates(fluid.position, fluid_cells, model_.support() + skin);
+  refresh_neighbours(fluid);
+}
+
+template <int Dim>
+void RateEvaluator<Dim>::refresh_neighbours(const ParticleSet<Dim>& fluid) {
+  if (neighbours_.particle_count() != fluid.size())
+    throw std::logic_error("neighbour refresh: candidates are stale");
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   std::visit(
-      [&](const auto& k) {
-        neighbours_.build(fluid.position, fluid_cells, k.support(), factors_for(k));
-      },
+      [&](const auto& k) { neighbours_.refresh(fluid.position, k.support(), factors_for(k)); },
       kernel);
 }
 

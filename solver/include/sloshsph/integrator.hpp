@@ -19,6 +19,10 @@ struct TimeStepControl {
   double viscous_factor = 0.125;  // dt <= viscous_factor h^2 / nu
   double max_dt = std::numeric_limits<double>::infinity();
   int reorder_every = 20;  // steps between re-sorting the fluid arrays by cell (0: never)
+  // Verlet skin of the neighbour candidates over h: candidates are found within 2h + skin and
+  // reused until a particle has moved half the skin (0: found anew every step). Results do
+  // not depend on it; only the cost does.
+  double neighbour_skin_over_h = 0.2;
 };
 
 template <int Dim>
@@ -45,6 +49,8 @@ class Integrator {
 
   const RateEvaluator<Dim>& rates() const { return rates_; }
   const TaitEos& eos() const { return eos_; }
+  // Built on the current positions after rebuild_neighbours, or in every step with boundary
+  // particles; otherwise on those of the last rebuild.
   const CellList<Dim>& fluid_cells() const { return fluid_cells_; }
 
   // The stages of step(), public so that benchmarks can time them one by one.
@@ -52,10 +58,19 @@ class Integrator {
   // x += dt v, rho += dt drho/dt, then P = P(rho).
   void drift(ParticleSet<Dim>& fluid, double dt) const;
   void update_pressure(ParticleSet<Dim>& fluid) const;
-  // Cell lists, the periodic reorder of the fluid by cell, and the fluid neighbour list.
+  // Cell lists, the periodic reorder of the fluid by cell, the neighbour candidates and the
+  // fluid neighbour list, all built anew.
   void rebuild_neighbours(SimulationState<Dim>& state);
+  // What a step does after the drift: rebuild_neighbours on reorder steps and when a particle
+  // has moved half the skin since the candidates were found; otherwise only the list is
+  // refreshed from the candidates (and the fluid cell list rebuilt when boundary particles
+  // need it). The resulting list is the same either way.
+  void update_neighbours(SimulationState<Dim>& state);
+  double neighbour_skin() const { return control_.neighbour_skin_over_h * model_.h; }
 
  private:
+  bool reorder_step(const SimulationState<Dim>& state) const;
+
   ModelParameters model_;
   TimeStepControl control_;
   BlowUpGuard<Dim> guard_;

@@ -1,8 +1,16 @@
 #pragma once
-// Per-particle lists of the neighbours within a radius, each with the kernel's gradient factor
-// (dW/dr)/r, built once per step from a cell list and read by every pair loop of that step
-// (and by the next step's density-rate loop, which sees the same positions). Each particle's
-// neighbours are in the cell list's fixed order, so sums over them are reproducible.
+// Verlet neighbour lists with a skin. A candidate list (indices only) holds, for every particle,
+// the particles within the support plus a skin; it is built from a cell list now and then and
+// reused while no particle has moved more than half the skin since (then no pair can have come
+// within the support unlisted). Every step, refresh() compacts the candidates into the pairs
+// within the support, each with the kernel's gradient factor (dW/dr)/r, read by every pair
+// loop of that step (and by the next step's density-rate loop, which sees the same positions).
+//
+// Each particle's candidates are kept in ascending index order and the support test is exact,
+// so the refreshed list (and every sum over it) depends only on the current positions and
+// order of the particles, never on when the candidates were built or how large the skin is:
+// a run restored from a checkpoint sees the same lists as the uninterrupted run.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -21,17 +29,26 @@ class NeighbourList {
   static constexpr std::size_t chunk_size = 512;
 
   struct Neighbours {
-    const Index* index;    // neighbour particle indices
+    const Index* index;    // neighbour particle indices, ascending
     const double* factor;  // (dW/dr)/r for each, so grad_a W = factor * (x_a - x_b)
     std::uint32_t count;
   };
 
-  // Lists, for every point a, the points b != a with |x_a - x_b| < radius. cells must be built
-  // on these points with cell size >= radius. to_factors(values, count) turns count squared
+  // Lists, for every point a, the candidates b != a with |x_a - x_b| < radius (the support plus
+  // the skin), in ascending order of b, and remembers the points' positions. cells must be
+  // built on these points with cell size >= radius / cells_per_radius of their build.
+  void build_candidates(const std::vector<VecD>& points, const CellList<Dim>& cells, double radius);
+  // Whether some pair within `support` of points may be missing from the candidates, which were
+  // built with radius support + skin: true when a point has moved skin / 2 or more since the
+  // build (two points then approach by at most the skin), when the point count has changed,
+  // or when no candidates were built. Exact and conservative.
+  bool needs_rebuild(const std::vector<VecD>& points, double skin) const;
+
+  // From the candidates, lists the pairs with |x_a - x_b| < support on points (the candidates'
+  // points, moved by less than half the skin). to_factors(values, count) turns count squared
   // distances into gradient factors in place (a whole chunk at a time, so it can vectorise).
   template <class FactorsFromR2>
-  void build(const std::vector<VecD>& points, const CellList<Dim>& cells, double radius,
-             const FactorsFromR2& to_factors);
+  void refresh(const std::vector<VecD>& points, double support, const FactorsFromR2& to_factors);
 
   Neighbours of(std::size_t a) const {
     const Chunk& chunk = chunks_[a / chunk_size];
@@ -40,64 +57,140 @@ class NeighbourList {
   std::size_t particle_count() const { return start_.size(); }
   // Listed pairs: each pair appears once from each side.
   std::uint64_t pair_count() const { return pair_count_; }
+  // Candidate pairs (each from both sides) of the last build, and the number of builds so far.
+  std::uint64_t candidate_count() const { return candidate_count_; }
+  std::uint64_t build_count() const { return build_count_; }
 
  private:
   struct Chunk {
+    std::vector<Index> candidate;  // each particle's candidates, ascending
     std::vector<Index> index;
     std::vector<double> factor;  // holds r^2 until the chunk's factors are computed
   };
 
   std::vector<Chunk> chunks_;
-  std::vector<std::uint32_t> start_;  // first entry of each particle in its chunk's storage
+  std::vector<VecD> reference_;                 // positions at the candidates' build
+  std::vector<std::uint32_t> candidate_start_;  // first candidate of each particle in its chunk
+  std::vector<std::uint32_t> candidate_end_;
+  std::vector<std::uint32_t> start_;  // first listed neighbour of each particle in its chunk
   std::vector<std::uint32_t> count_;
   std::uint64_t pair_count_ = 0;
+  std::uint64_t candidate_count_ = 0;
+  std::uint64_t build_count_ = 0;
 };
 
 template <int Dim>
-template <class FactorsFromR2>
-void NeighbourList<Dim>::build(const std::vector<VecD>& points, const CellList<Dim>& cells,
-                               double radius, const FactorsFromR2& to_factors) {
+void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
+                                          const CellList<Dim>& cells, double radius) {
   const std::size_t n = points.size();
   const double radius2 = radius * radius;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
   chunks_.resize(chunk_count);
+  candidate_start_.resize(n);
+  candidate_end_.resize(n);
   start_.resize(n);
   count_.resize(n);
+  reference_.resize(n);
   const Index* sorted = cells.sorted().data();
+  const VecD* x = points.data();
+  std::uint64_t candidates = 0;
+
+#pragma omp parallel for schedule(static) reduction(+ : candidates)
+  for (std::size_t c = 0; c < chunk_count; ++c) {
+    std::vector<Index>& storage = chunks_[c].candidate;
+    std::size_t used = 0;
+    const std::size_t last = std::min(n, (c + 1) * chunk_size);
+    for (std::size_t a = c * chunk_size; a < last; ++a) {
+      const VecD xa = x[a];
+      reference_[a] = xa;
+      const std::size_t first = used;
+      cells.for_each_candidate_range(xa, [&](Index begin, Index end) {
+        // Room for every candidate, so that the loop below can store before it tests.
+        const std::size_t needed = used + (end - begin);
+        if (needed > storage.size()) storage.resize(needed + needed / 8 + 256);  // while growing
+        Index* out = storage.data();
+        // Branch-free compaction: each candidate is written, and kept by advancing only when it
+        // lies within the radius (the accept test is unpredictable, so a branch would stall).
+        for (Index k = begin; k < end; ++k) {
+          const Index b = sorted[k];
+          out[used] = b;
+          used += static_cast<std::size_t>(((xa - x[b]).squaredNorm() < radius2) & (b != a));
+        }
+      });
+      // Ascending order: an insertion sort, which is nearly linear here, because the particles
+      // are stored by cell (reordered now and then), so the rows of cells come almost sorted.
+      Index* list = storage.data();
+      for (std::size_t i = first + 1; i < used; ++i) {
+        const Index value = list[i];
+        std::size_t j = i;
+        for (; j > first && list[j - 1] > value; --j) list[j] = list[j - 1];
+        list[j] = value;
+      }
+      candidate_start_[a] = static_cast<std::uint32_t>(first);
+      candidate_end_[a] = static_cast<std::uint32_t>(used);
+    }
+    // Room for the refreshed pairs: at most every candidate (allocation only while growing).
+    Chunk& chunk = chunks_[c];
+    if (chunk.index.size() < used) {
+      chunk.index.resize(used + used / 8);
+      chunk.factor.resize(used + used / 8);
+    }
+    candidates += used;
+  }
+  candidate_count_ = candidates;
+  ++build_count_;
+}
+
+template <int Dim>
+bool NeighbourList<Dim>::needs_rebuild(const std::vector<VecD>& points, double skin) const {
+  const std::size_t n = points.size();
+  if (build_count_ == 0 || reference_.size() != n) return true;
+  if (!(skin > 0.0)) return true;
+  double largest2 = 0.0;
+  const VecD* x = points.data();
+  const VecD* x0 = reference_.data();
+  // max is exact, so the reduction is the same for any thread count.
+#pragma omp parallel for schedule(static) reduction(max : largest2)
+  for (std::size_t i = 0; i < n; ++i) largest2 = std::max(largest2, (x[i] - x0[i]).squaredNorm());
+  // Two points approach by at most 2 * largest; a pair within the support now was then within
+  // support + 2 * largest < support + skin. The factor keeps the test clear of round-off.
+  const double half_skin = 0.5 * skin * (1.0 - 1e-9);
+  return !(largest2 < half_skin * half_skin);
+}
+
+template <int Dim>
+template <class FactorsFromR2>
+void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support,
+                                 const FactorsFromR2& to_factors) {
+  const std::size_t n = points.size();
+  const double support2 = support * support;
+  const std::size_t chunk_count = chunks_.size();
   const VecD* x = points.data();
   std::uint64_t pairs = 0;
 
 #pragma omp parallel for schedule(static) reduction(+ : pairs)
   for (std::size_t c = 0; c < chunk_count; ++c) {
     Chunk& chunk = chunks_[c];
+    const Index* candidate = chunk.candidate.data();
+    Index* index = chunk.index.data();
+    double* r2_of = chunk.factor.data();
     std::size_t used = 0;
     const std::size_t last = std::min(n, (c + 1) * chunk_size);
     for (std::size_t a = c * chunk_size; a < last; ++a) {
       const VecD xa = x[a];
       start_[a] = static_cast<std::uint32_t>(used);
-      cells.for_each_candidate_range(xa, [&](Index begin, Index end) {
-        // Room for every candidate, so that the loop below can store before it tests.
-        const std::size_t needed = used + (end - begin);
-        if (needed > chunk.index.size()) {
-          const std::size_t grown = needed + needed / 8 + 256;  // allocation only while growing
-          chunk.index.resize(grown);
-          chunk.factor.resize(grown);
-        }
-        Index* index = chunk.index.data();
-        double* r2_of = chunk.factor.data();
-        // Branch-free compaction: each candidate is written, and kept by advancing only when it
-        // lies within the radius (the accept test is unpredictable, so a branch would stall).
-        for (Index k = begin; k < end; ++k) {
-          const Index b = sorted[k];
-          const double r2 = (xa - x[b]).squaredNorm();
-          index[used] = b;
-          r2_of[used] = r2;
-          used += static_cast<std::size_t>((r2 < radius2) & (b != a));
-        }
-      });
+      const std::uint32_t end = candidate_end_[a];
+      // Branch-free compaction, as in the build; the order of the candidates is kept.
+      for (std::uint32_t k = candidate_start_[a]; k < end; ++k) {
+        const Index b = candidate[k];
+        const double r2 = (xa - x[b]).squaredNorm();
+        index[used] = b;
+        r2_of[used] = r2;
+        used += static_cast<std::size_t>(r2 < support2);
+      }
       count_[a] = static_cast<std::uint32_t>(used - start_[a]);
     }
-    to_factors(chunk.factor.data(), used);
+    to_factors(r2_of, used);
     pairs += used;
   }
   pair_count_ = pairs;

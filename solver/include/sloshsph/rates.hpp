@@ -3,10 +3,11 @@
 // each wall particle receives. Loops gather over neighbours (no atomics, no scatter), each
 // particle's sum in the cell list's fixed order, so results do not depend on the thread count.
 //
-// The fluid pairs are found once per set of positions (build_neighbours) and kept with their
-// kernel gradient factors; both evaluations read that list. The integrator builds it after the
-// drift, so the acceleration of step n and the density rate of step n + 1, which see the same
-// positions, share one neighbour search.
+// The fluid pairs are listed once per set of positions (refresh_neighbours, from Verlet
+// candidates that build_neighbours finds within the support plus a skin) and kept with their
+// kernel gradient factors; both evaluations read that list. The integrator refreshes it after
+// the drift, so the acceleration of step n and the density rate of step n + 1, which see the
+// same positions, share one list; the candidates serve many steps.
 #include <cstdint>
 #include <vector>
 
@@ -22,10 +23,20 @@ class RateEvaluator {
  public:
   explicit RateEvaluator(const ModelParameters& model) : model_(model) {}
 
-  // Lists the fluid pairs within the support on fluid's current positions. fluid_cells must be
-  // built on those positions with cell size >= model.support(). Call again whenever the
-  // positions or the order of the fluid particles change.
-  void build_neighbours(const ParticleSet<Dim>& fluid, const CellList<Dim>& fluid_cells);
+  // Finds the candidates within model.support() + skin on fluid's current positions, then lists
+  // the pairs within the support (refresh_neighbours). fluid_cells must be built on those
+  // positions with a radius >= model.support() + skin. Call again whenever the order of the
+  // fluid particles changes, or when neighbours_need_rebuild says so.
+  void build_neighbours(const ParticleSet<Dim>& fluid, const CellList<Dim>& fluid_cells,
+                        double skin = 0.0);
+  // Whether the candidates may miss a pair within the support on fluid's current positions
+  // (a particle has moved half the skin of their build since, or none were built).
+  bool neighbours_need_rebuild(const ParticleSet<Dim>& fluid) const {
+    return neighbours_.needs_rebuild(fluid.position, skin_);
+  }
+  // Lists the pairs within the support on fluid's current positions from the candidates; the
+  // list is the same as a fresh build's (same pairs, same order, same factors).
+  void refresh_neighbours(const ParticleSet<Dim>& fluid);
 
   // Fills fluid.density_rate (continuity and, if enabled, density diffusion) from the listed
   // pairs. Kept apart from the accelerations so that the integrator can drift density with the
@@ -53,6 +64,7 @@ class RateEvaluator {
 
   ModelParameters model_;
   NeighbourList<Dim> neighbours_;
+  double skin_ = 0.0;                       // of the last candidate build
   std::vector<double> pressure_over_rho2_;  // P / rho^2 per fluid particle, for the pressure term
   std::vector<double> inverse_density_;
   std::vector<std::vector<WallContact>> wall_contacts_;  // per neighbour-list chunk
