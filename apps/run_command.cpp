@@ -69,9 +69,11 @@ void print_summary(const TankRun& run, const Json& summary) {
               run.state().max_compression > 0.01
                   ? "  (over 1 %: impacts reach v / c0; raise c0 for less)"
                   : "");
-  const double mach = run.state().max_speed / run.spec().model.c0;
-  std::printf("  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
-              mach > 0.1 ? "  (over 0.1 c0: raise sound_speed.expected_max_speed)" : "");
+  // Against the highest phase c0: speeds peak in the most violent phase.
+  const double mach = run.state().max_speed / summary["c0"].get<double>();
+  std::printf(
+      "  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
+      mach > 0.1 ? "  (over 0.1 c0: raise the phase's sound_speed.expected_max_speed)" : "");
   for (const auto& report : run.phase_reports()) {
     if (report.fill_fractions.size() < 2) continue;
     std::printf("  fill fractions at end of %s:", report.name.c_str());
@@ -148,11 +150,18 @@ int run_command(const std::vector<std::string>& args) {
     }
     std::filesystem::create_directories(out);
     write_json(out / "resolved.json", spec.resolved);
+    std::string sound_speeds;
+    for (const auto& phase : spec.phases) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%s%s %.3g", sound_speeds.empty() ? "" : ", ",
+                    phase.name.c_str(), phase.sound_speed);
+      sound_speeds += text;
+    }
     std::fprintf(stderr,
-                 "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %.3g m/s, %d "
+                 "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %s m/s, %d "
                  "threads -> %s\n",
                  spec.name.c_str(), run.state().fluid.size(), run.state().walls.size(),
-                 spec.model.dx, spec.model.c0, omp_get_max_threads(), out.string().c_str());
+                 spec.model.dx, sound_speeds.c_str(), omp_get_max_threads(), out.string().c_str());
     attach_case_analyzers(run, out);
 #ifdef SLOSHSPH_HAVE_VIZ
     for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));

@@ -50,6 +50,7 @@ void expect_identical_states(const SimulationState<2>& a, const SimulationState<
   EXPECT_EQ(a.max_compression, b.max_compression);
   EXPECT_EQ(a.min_dt, b.min_dt);
   EXPECT_EQ(a.max_speed, b.max_speed);
+  EXPECT_EQ(a.sound_speed, b.sound_speed);
   expect_identical_sets(a.fluid, b.fluid, "fluid");
   expect_identical_sets(a.walls, b.walls, "walls");
 }

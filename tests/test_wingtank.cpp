@@ -48,6 +48,51 @@ TEST(WingTankRun, ReducedTankSurvivesTheGustWithFinitePressuresAndMass) {
   EXPECT_TRUE(summary.contains("peak_skin_pressure"));
 }
 
+// The gust runs at a higher c0 than the settle. At the change the densities are re-expressed
+// in the new equation of state so that the pressures (hence the forces) stay where they were;
+// keeping the densities instead would multiply every pressure by (c_gust / c_settle)^2.
+TEST(WingTankRun, PhaseSoundSpeedChangeKeepsPressuresContinuous) {
+  const auto dir = testing::scratch_dir("phase_c0");
+  const std::vector<std::string> settle_only = {"resolution.dx=0.03", "phases.0.duration=0.2"};
+  Json settle_doc = testing::load_case("cases/wingtank_30.json", settle_only);
+  settle_doc["phases"].erase(1);
+  settle_doc["phases"][0].erase("sound_speed");
+  const CaseSpec settle_spec = testing::parse(settle_doc);
+  TankRun settle(settle_spec);
+  settle.set_checkpoint_plan({dir, 0.0});
+  ASSERT_TRUE(settle.run());
+  const SimulationState<2> settled = settle.state();
+  const double settle_c0 = settle_spec.model.c0;
+  ASSERT_EQ(settled.sound_speed, settle_c0);
+
+  Json gust_doc = testing::load_case("cases/wingtank_30.json", settle_only);
+  gust_doc["phases"][0].erase("sound_speed");
+  gust_doc["phases"][1]["sound_speed"] = {{"c0", 5.0 * settle_c0}};
+  gust_doc["phases"][1]["duration"] = 1e-9;  // one step too short to move anything
+  const CaseSpec gust_spec = testing::parse(gust_doc);
+  ASSERT_EQ(gust_spec.phases[1].sound_speed, 5.0 * settle_c0);
+  TankRun gust(gust_spec);
+  gust.restore(read_checkpoint(dir / "settled.h5"));
+  ASSERT_TRUE(gust.run());  // begins the gust (the change of c0) and takes one tiny step
+  const SimulationState<2>& after = gust.state();
+  EXPECT_EQ(after.sound_speed, 5.0 * settle_c0);
+  ASSERT_EQ(after.fluid.id, settled.fluid.id);
+  double largest = 0.0, worst_jump = 0.0, largest_compression = 0.0, compression_error = 0.0;
+  for (std::size_t i = 0; i < settled.fluid.size(); ++i) {
+    largest = std::max(largest, std::abs(settled.fluid.pressure[i]));
+    worst_jump =
+        std::max(worst_jump, std::abs(after.fluid.pressure[i] - settled.fluid.pressure[i]));
+    const double before = settled.fluid.density[i] - settle_spec.model.rho0;
+    const double now = after.fluid.density[i] - settle_spec.model.rho0;
+    largest_compression = std::max(largest_compression, std::abs(before));
+    // Small compressions scale with 1 / c0^2 at equal pressure.
+    compression_error = std::max(compression_error, std::abs(now - before / 25.0));
+  }
+  ASSERT_GT(largest, 1000.0);  // the settled column holds hydrostatic pressure
+  EXPECT_LT(worst_jump, 1e-4 * largest);
+  EXPECT_LT(compression_error, 0.005 * largest_compression);
+}
+
 TEST(WingTankRun, FullCompartmentMatchesTheAnalyticSkinPressureDifference) {
   const CaseSpec spec = testing::parse(testing::load_case("cases/full_compartment.json"));
   const auto dir = testing::scratch_dir("full_compartment");

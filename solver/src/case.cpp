@@ -81,6 +81,18 @@ PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
   phase.duration = node.required_number("duration", Range::positive());
   phase.record = node.boolean("record", phase.name != "settle");
   phase.damping_time = node.number("damping_time", 0.0, Range::non_negative());
+  if (node.has("sound_speed")) {
+    // Resolved into phase.sound_speed once the case's sound-speed factor is known.
+    ConfigNode sound = node.child("sound_speed");
+    if (sound.has("c0") == sound.has("expected_max_speed")) {
+      throw ConfigError(sound.path(), "give either c0 or expected_max_speed");
+    }
+    if (sound.has("c0")) phase.sound_speed = sound.number("c0", 0.0, Range::positive());
+    if (sound.has("expected_max_speed")) {
+      phase.expected_max_speed = sound.number("expected_max_speed", 0.0, Range::positive());
+    }
+    sound.finish();
+  }
   ConfigNode motion = node.child("tank_acceleration");
   if (motion.has("table")) {
     const std::string table = motion.text("table", "");
@@ -241,6 +253,15 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     sound.derived("expected_compression",
                   0.5 * std::pow(spec.expected_max_speed / spec.model.c0, 2));
     sound.finish();
+    Json& resolved_phases = resolved["phases"];
+    for (std::size_t p = 0; p < spec.phases.size(); ++p) {
+      PhaseSpec& phase = spec.phases[p];
+      if (phase.expected_max_speed > 0.0) phase.sound_speed = factor * phase.expected_max_speed;
+      if (phase.sound_speed <= 0.0) phase.sound_speed = spec.model.c0;
+      if (resolved_phases.is_array() && p < resolved_phases.size()) {
+        resolved_phases[p]["sound_speed"]["resolved_c0"] = phase.sound_speed;
+      }
+    }
   }
   {
     ConfigNode physics = root.child("physics");

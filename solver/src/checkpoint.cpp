@@ -440,6 +440,7 @@ void add_scalars_to_checksum(const RunSnapshot& s, ContentChecksum& sum) {
   sum.add_value(s.state.max_compression);
   sum.add_value(s.state.min_dt);
   sum.add_value(s.state.max_speed);
+  sum.add_value(s.state.sound_speed);
   sum.add_value(static_cast<std::uint64_t>(s.phase_index));
   sum.add_value(static_cast<std::uint8_t>(s.phase_started));
   sum.add_value(s.next_checkpoint_time);
@@ -530,6 +531,7 @@ void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snap
     w.attribute(g, "max_compression", snapshot.state.max_compression);
     w.attribute(g, "min_dt", snapshot.state.min_dt);
     w.attribute(g, "max_speed", snapshot.state.max_speed);
+    w.attribute(g, "sound_speed", snapshot.state.sound_speed);
     w.attribute(g, "phase_index", static_cast<std::uint64_t>(snapshot.phase_index));
     w.attribute(g, "phase_started", static_cast<std::uint8_t>(snapshot.phase_started));
     w.text_attribute(g, "phase_name", snapshot.phase_name);
@@ -630,6 +632,7 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
   s.state.max_compression = r.attribute<double>(g, "max_compression", "/run");
   s.state.min_dt = r.attribute<double>(g, "min_dt", "/run");
   s.state.max_speed = r.attribute<double>(g, "max_speed", "/run");
+  s.state.sound_speed = r.attribute<double>(g, "sound_speed", "/run");
   s.phase_index = static_cast<std::size_t>(r.attribute<std::uint64_t>(g, "phase_index", "/run"));
   s.phase_started = r.attribute<std::uint8_t>(g, "phase_started", "/run") != 0;
   s.phase_name = r.text_attribute(g, "phase_name", "/run");

@@ -60,6 +60,14 @@ BlowUpGuard<2> make_guard(const CaseSpec& spec) {
 
 }  // namespace
 
+// The case's model with the phase's sound speed.
+ModelParameters phase_model(const CaseSpec& spec, std::size_t phase_index) {
+  ModelParameters model = spec.model;
+  if (phase_index < spec.phases.size() && spec.phases[phase_index].sound_speed > 0.0)
+    model.c0 = spec.phases[phase_index].sound_speed;
+  return model;
+}
+
 BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase) {
   return BodyForce<2>(spec.gravity_vector, {phase.span, phase.normal});
 }
@@ -68,7 +76,7 @@ TankRun::TankRun(const CaseSpec& spec)
     : spec_(spec),
       segments_(skin_segments(spec.geometry)),
       scene_(describe_scene(spec)),
-      integrator_(spec.model, spec.time, make_guard(spec)) {
+      integrator_(phase_model(spec, 0), spec.time, make_guard(spec)) {
   if (spec_.model.wall_model == WallModel::adami) {
     // Enough layers that a fluid particle at the wall sees a full kernel support.
     place_boundary_particles(spec_.geometry, spec_.model.dx,
@@ -82,6 +90,24 @@ TankRun::TankRun(const CaseSpec& spec)
   const Point2 up =
       spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
   place_fluid(spec_.geometry, spec_.fill, up, spec_.gravity, integrator_.eos(), state_.fluid);
+  state_.sound_speed = integrator_.eos().c0;
+}
+
+void TankRun::use_phase_sound_speed() {
+  const ModelParameters model = phase_model(spec_, phase_index_);
+  if (integrator_.eos().c0 != model.c0)
+    integrator_ = Integrator<2>(model, spec_.time, make_guard(spec_));
+  if (state_.sound_speed == model.c0) return;
+  // Same pressures under the new equation of state: the densities move, the forces do not, so
+  // the change of c0 launches no pressure wave.
+  const TaitEos before{model.rho0, state_.sound_speed};
+  const TaitEos after = integrator_.eos();
+  auto& fluid = state_.fluid;
+  for (std::size_t i = 0; i < fluid.size(); ++i) {
+    fluid.density[i] = after.density(before.pressure(fluid.density[i]));
+    fluid.pressure[i] = after.pressure(fluid.density[i]);
+  }
+  state_.sound_speed = model.c0;
 }
 
 FrameState TankRun::frame_state() const {
@@ -115,6 +141,7 @@ void TankRun::notify_observers(bool force) {
 void TankRun::begin_phase() {
   const PhaseSpec& phase = spec_.phases[phase_index_];
   body_force_ = phase_body_force(spec_, phase);
+  use_phase_sound_speed();
   integrator_.set_damping_time(phase.damping_time);
   integrator_.initialise(state_, body_force_);
   for (auto& a : analyzers_) a->begin_phase(phase, state_);
@@ -221,6 +248,13 @@ void TankRun::restore(const RunSnapshot& s) {
   // would use for its next half kick.
   const PhaseSpec& phase = spec_.phases[phase_index_];
   body_force_ = phase_body_force(spec_, phase);
+  if (state_.sound_speed != phase_model(spec_, phase_index_).c0) {
+    throw CheckpointError(
+        "the checkpoint's densities belong to c0 = " + std::to_string(state_.sound_speed) +
+        " m/s, this phase has c0 = " + std::to_string(phase_model(spec_, phase_index_).c0) +
+        " m/s");
+  }
+  use_phase_sound_speed();
   integrator_.set_damping_time(phase.damping_time);
   SimulationState<2> carried = state_;
   integrator_.initialise(state_, body_force_);
@@ -340,7 +374,10 @@ Json TankRun::summary() const {
   s["max_compression"] = state_.max_compression;
   s["min_dt"] = state_.min_dt;
   s["max_speed"] = state_.max_speed;
-  s["c0"] = spec_.model.c0;
+  // Speeds and compressions peak in the most violent phase, which has the highest c0.
+  double highest_c0 = spec_.model.c0;
+  for (const auto& phase : spec_.phases) highest_c0 = std::max(highest_c0, phase.sound_speed);
+  s["c0"] = highest_c0;
   s["neighbour_pairs_per_particle"] =
       state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) /
                                 static_cast<double>(state_.fluid.size())
@@ -350,7 +387,9 @@ Json TankRun::summary() const {
     Json fill = Json::object();
     for (std::size_t c = 0; c < r.fill_fractions.size(); ++c)
       fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
-    phases.push_back({{"name", r.name}, {"fill_fraction_at_end", fill}});
+    phases.push_back({{"name", r.name},
+                      {"c0", spec_.phases[phases.size()].sound_speed},
+                      {"fill_fraction_at_end", fill}});
   }
   s["phases"] = phases;
   for (const auto& a : analyzers_) a->summarise(s);

@@ -25,6 +25,11 @@ struct PhaseSpec {
   double peak_acceleration = 0.0;  // largest |tank acceleration| the signals reach (m/s^2)
   bool record = true;              // whether analyzers write this phase's histories
   double damping_time = 0.0;       // settling aid: velocity decay time constant (0: none)
+  // Sound speed c0 of this phase (m/s); 0: the case's. A gust that slams the roof needs a c0
+  // ten times its jet speed, a quiet settle only ten times its slow flows: settling at the
+  // lower c0 takes far fewer steps. Pressure is continuous across the change.
+  double sound_speed = 0.0;
+  double expected_max_speed = 0.0;  // as given: sound_speed = factor x this (0: not given)
 };
 
 struct OutputSpec {

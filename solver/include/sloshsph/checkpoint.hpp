@@ -20,7 +20,7 @@ class CheckpointError : public std::runtime_error {
 };
 
 // Bumped whenever the layout or the meaning of a stored quantity changes.
-inline constexpr int kCheckpointFormatVersion = 1;
+inline constexpr int kCheckpointFormatVersion = 2;  // 2: /run sound_speed
 
 struct PhaseReport {
   std::string name;

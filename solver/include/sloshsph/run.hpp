@@ -82,6 +82,8 @@ class TankRun {
 
  private:
   void begin_phase();
+  // Gives the integrator the current phase's c0 and re-expresses the fluid's densities in it.
+  void use_phase_sound_speed();
   void end_phase();
   void notify_observers(bool force);
   void checkpoint_to(const std::string& file_name);
