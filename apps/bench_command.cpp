@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <sstream>
 
@@ -59,6 +60,12 @@ BenchArguments parse_arguments(const std::vector<std::string>& args) {
   return a;
 }
 
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 double peak_resident_bytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -101,11 +108,13 @@ int bench_command(const std::vector<std::string>& args) {
     for (const int threads : arguments.threads) {
       omp_set_num_threads(threads);
       const auto start = Clock::now();
+      const double cpu_start = process_cpu_seconds();
       const std::uint64_t builds_before = run.integrator().rates().neighbours().build_count();
       run.run({}, arguments.steps);
       const std::uint64_t builds =
           run.integrator().rates().neighbours().build_count() - builds_before;
       const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      const double cpu_seconds = process_cpu_seconds() - cpu_start;
       const double steps = static_cast<double>(arguments.steps);
       const double rate = steps * static_cast<double>(fluid) / seconds;
       // Fluid-fluid pairs within the support, each counted from both sides, per step.
@@ -118,6 +127,10 @@ int bench_command(const std::vector<std::string>& args) {
                   static_cast<unsigned long long>(arguments.steps),
                   static_cast<double>(run.integrator().rates().neighbours().candidate_count()) /
                       static_cast<double>(fluid));
+      // CPU time of all threads: with other work on the machine, steps x particles / CPU time
+      // per thread tracks the code's cost better than the wall-clock rate.
+      std::printf("%8s cpu %.3f s: %.4e particle-steps per CPU second\n", "", cpu_seconds,
+                  steps * static_cast<double>(fluid) / cpu_seconds);
       if (first_rate == 0.0) {
         first_rate = rate;
       } else {
