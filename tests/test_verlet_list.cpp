@@ -1,7 +1,7 @@
 // Verlet neighbour candidates with a skin: a list refreshed from reused candidates is the list
-// a fresh search gives (same pairs, same order, same factors, hence the same rates, bit for
-// bit), the rebuild trigger fires exactly when a particle has moved half the skin, and a run
-// does not depend on the skin.
+// a fresh search gives (same pairs, same order, hence the same rates, bit for bit), the rebuild
+// trigger fires exactly when a particle has moved half the skin, and a run does not depend on the
+// skin.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -82,7 +82,6 @@ void expect_same_lists(const NeighbourList<2>& a, const NeighbourList<2>& b, con
     ASSERT_EQ(la.count, lb.count) << what << ": particle " << i;
     for (std::uint32_t k = 0; k < la.count; ++k) {
       ASSERT_EQ(la.index[k], lb.index[k]) << what << ": particle " << i;
-      ASSERT_EQ(la.factor[k], lb.factor[k]) << what << ": particle " << i;  // bit for bit
       if (k > 0) {
         ASSERT_LT(la.index[k - 1], la.index[k]) << what << ": ascending";
       }

@@ -3,8 +3,9 @@
 // the particles within the support plus a skin; it is built from a cell list now and then and
 // reused while no particle has moved more than half the skin since (then no pair can have come
 // within the support unlisted). Every step, refresh() compacts the candidates into the pairs
-// within the support, each with the kernel's gradient factor (dW/dr)/r, read by every pair
-// loop of that step (and by the next step's density-rate loop, which sees the same positions).
+// within the support (indices only: the pair loops compute the kernel factors themselves, which
+// costs less than storing and streaming them), read by every pair loop of that step (and by the
+// next step's density-rate loop, which sees the same positions).
 //
 // Each particle's candidates are kept in ascending index order and the support test is exact,
 // so the refreshed list (and every sum over it) depends only on the current positions and
@@ -29,8 +30,7 @@ class NeighbourList {
   static constexpr std::size_t chunk_size = 512;
 
   struct Neighbours {
-    const Index* index;    // neighbour particle indices, ascending
-    const double* factor;  // (dW/dr)/r for each, so grad_a W = factor * (x_a - x_b)
+    const Index* index;  // neighbour particle indices, ascending
     std::uint32_t count;
   };
 
@@ -45,14 +45,12 @@ class NeighbourList {
   bool needs_rebuild(const std::vector<VecD>& points, double skin) const;
 
   // From the candidates, lists the pairs with |x_a - x_b| < support on points (the candidates'
-  // points, moved by less than half the skin). to_factors(values, count) turns count squared
-  // distances into gradient factors in place (a whole chunk at a time, so it can vectorise).
-  template <class FactorsFromR2>
-  void refresh(const std::vector<VecD>& points, double support, const FactorsFromR2& to_factors);
+  // points, moved by less than half the skin).
+  void refresh(const std::vector<VecD>& points, double support);
 
   Neighbours of(std::size_t a) const {
     const Chunk& chunk = chunks_[a / chunk_size];
-    return {chunk.index.data() + start_[a], chunk.factor.data() + start_[a], count_[a]};
+    return {chunk.index.data() + start_[a], count_[a]};
   }
   std::size_t particle_count() const { return start_.size(); }
   // Listed pairs: each pair appears once from each side.
@@ -64,8 +62,7 @@ class NeighbourList {
  private:
   struct Chunk {
     std::vector<Index> candidate;  // each particle's candidates, ascending
-    std::vector<Index> index;
-    std::vector<double> factor;  // holds r^2 until the chunk's factors are computed
+    std::vector<Index> index;      // each particle's neighbours within the support
   };
 
   std::vector<Chunk> chunks_;
@@ -131,10 +128,7 @@ void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
     }
     // Room for the refreshed pairs: at most every candidate (allocation only while growing).
     Chunk& chunk = chunks_[c];
-    if (chunk.index.size() < used) {
-      chunk.index.resize(used + used / 8);
-      chunk.factor.resize(used + used / 8);
-    }
+    if (chunk.index.size() < used) chunk.index.resize(used + used / 8);
     candidates += used;
   }
   candidate_count_ = candidates;
@@ -159,9 +153,7 @@ bool NeighbourList<Dim>::needs_rebuild(const std::vector<VecD>& points, double s
 }
 
 template <int Dim>
-template <class FactorsFromR2>
-void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support,
-                                 const FactorsFromR2& to_factors) {
+void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support) {
   const std::size_t n = points.size();
   const double support2 = support * support;
   const std::size_t chunk_count = chunks_.size();
@@ -173,7 +165,6 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
     Chunk& chunk = chunks_[c];
     const Index* candidate = chunk.candidate.data();
     Index* index = chunk.index.data();
-    double* r2_of = chunk.factor.data();
     std::size_t used = 0;
     const std::size_t last = std::min(n, (c + 1) * chunk_size);
     for (std::size_t a = c * chunk_size; a < last; ++a) {
@@ -183,14 +174,11 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
       // Branch-free compaction, as in the build; the order of the candidates is kept.
       for (std::uint32_t k = candidate_start_[a]; k < end; ++k) {
         const Index b = candidate[k];
-        const double r2 = (xa - x[b]).squaredNorm();
         index[used] = b;
-        r2_of[used] = r2;
-        used += static_cast<std::size_t>(r2 < support2);
+        used += static_cast<std::size_t>((xa - x[b]).squaredNorm() < support2);
       }
       count_[a] = static_cast<std::uint32_t>(used - start_[a]);
     }
-    to_factors(r2_of, used);
     pairs += used;
   }
   pair_count_ = pairs;

@@ -1,0 +1,198 @@
+// The 2-D pair loops, four pairs at a time, included by rates.cpp twice: in namespace baseline
+// for the default target and in namespace avx2 under `#pragma GCC target("avx2")`, with
+// SLOSHSPH_LANES_AVX2 saying which. Everything here is inlined into the two range functions at
+// the end, so each copy is compiled for its own instruction set.
+//
+// A particle's pair k goes to lane k % 4; its last group is padded with the particle itself
+// and a zero factor, which adds exactly zero. The lanes are added in a fixed order at the end.
+
+SLOSHSPH_INLINE void lanes_sqrt(const Lanes& in, Lanes& out) {
+#if SLOSHSPH_LANES_AVX2
+  out = reinterpret_cast<Lanes>(_mm256_sqrt_pd(reinterpret_cast<__m256d>(in)));
+#elif defined(__SSE2__)
+  HalfLanes half[2];
+  std::memcpy(half, &in, sizeof(Lanes));
+  half[0] = reinterpret_cast<HalfLanes>(_mm_sqrt_pd(reinterpret_cast<__m128d>(half[0])));
+  half[1] = reinterpret_cast<HalfLanes>(_mm_sqrt_pd(reinterpret_cast<__m128d>(half[1])));
+  std::memcpy(&out, half, sizeof(Lanes));
+#else
+  for (std::uint32_t j = 0; j < lane_count; ++j) out[j] = std::sqrt(in[j]);
+#endif
+}
+
+// The kernel factors of CubicSplineFactor / WendlandC2Factor, in lanes, same operations.
+SLOSHSPH_INLINE void kernel_factor(const CubicSplineFactor& k, const Lanes& r2, Lanes& out) {
+  const Lanes zero = {};
+  const Lanes tiny = zero + tiny_q;
+  Lanes q;
+  lanes_sqrt(r2, q);
+  q *= k.inverse_h;
+  Lanes inner = 1.0 - q;
+  inner = inner > zero ? inner : zero;
+  const Lanes outer = 2.0 - q;
+  out = k.scale * (3.0 * (inner * inner) - 0.75 * (outer * outer)) / (q > tiny ? q : tiny);
+}
+
+SLOSHSPH_INLINE void kernel_factor(const WendlandC2Factor& k, const Lanes& r2, Lanes& out) {
+  Lanes t;
+  lanes_sqrt(r2, t);
+  t = 1.0 - t * k.half_inverse_h;
+  out = k.scale * t * t * t;
+}
+
+template <bool Padded>
+SLOSHSPH_INLINE void load_group(const Index* index, std::uint32_t k, std::uint32_t count,
+                                Index self, PairGroup& g) {
+  if constexpr (!Padded) {
+    for (std::uint32_t j = 0; j < lane_count; ++j) g.b[j] = index[k + j];
+  } else {
+    double keep[lane_count];
+    for (std::uint32_t j = 0; j < lane_count; ++j) {
+      const bool listed = k + j < count;
+      g.b[j] = listed ? index[k + j] : self;
+      keep[j] = listed ? 1.0 : 0.0;
+    }
+    std::memcpy(&g.keep, keep, sizeof(Lanes));
+  }
+}
+
+// Values are handed back through references: passing 32-byte vectors by value would change
+// the calling convention between the two copies.
+SLOSHSPH_INLINE void gather(const Vec<2>* v, const PairGroup& g, Lanes& x, Lanes& y) {
+  const double* p0 = v[g.b[0]].data();
+  const double* p1 = v[g.b[1]].data();
+  const double* p2 = v[g.b[2]].data();
+  const double* p3 = v[g.b[3]].data();
+  x = Lanes{p0[0], p1[0], p2[0], p3[0]};
+  y = Lanes{p0[1], p1[1], p2[1], p3[1]};
+}
+
+SLOSHSPH_INLINE void gather(const double* v, const PairGroup& g, Lanes& out) {
+  out = Lanes{v[g.b[0]], v[g.b[1]], v[g.b[2]], v[g.b[3]]};
+}
+
+SLOSHSPH_INLINE double lane_sum(const Lanes& v) {  // in a fixed order
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
+
+// The terms of fluid_acceleration (rates.cpp) for one group, added to the lanes ax, ay.
+template <bool Padded, bool Artificial, bool Laminar, class Factor>
+SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, std::size_t a, const FluidArrays<2>& f,
+                                      const AccelerationCoefficients& c, const Factor& kernel,
+                                      Lanes& ax, Lanes& ay) {
+  const Lanes zero = {};
+  Lanes xb, yb, vxb, vyb, m_b, pressure_b;
+  gather(f.x, g, xb, yb);
+  gather(f.v, g, vxb, vyb);
+  gather(f.m, g, m_b);
+  gather(f.pressure_over_rho2, g, pressure_b);
+  const Lanes rx = f.x[a][0] - xb, ry = f.x[a][1] - yb;
+  const Lanes vx = f.v[a][0] - vxb, vy = f.v[a][1] - vyb;
+  const Lanes r2 = rx * rx + ry * ry;
+  Lanes factor;
+  kernel_factor(kernel, r2, factor);
+  if constexpr (Padded) factor *= g.keep;
+  Lanes gradient_coefficient = -(f.pressure_over_rho2[a] + pressure_b);
+  Lanes velocity_coefficient = zero;
+  if constexpr (Artificial || Laminar) {
+    Lanes rho_b;
+    gather(f.rho, g, rho_b);
+    const Lanes rho_sum = f.rho[a] + rho_b;
+    const Lanes inverse = 1.0 / ((r2 + c.eps2) * rho_sum);
+    if constexpr (Artificial) {
+      const Lanes approach = vx * rx + vy * ry;
+      gradient_coefficient += c.artificial * (approach < zero ? approach : zero) * inverse;
+    }
+    if constexpr (Laminar) {
+      Lanes inverse_rho_b;
+      gather(f.inverse_density, g, inverse_rho_b);
+      velocity_coefficient =
+          c.laminar * factor * r2 * inverse * rho_sum * f.inverse_density[a] * inverse_rho_b;
+    }
+  }
+  const Lanes radial = m_b * gradient_coefficient * factor;
+  ax += radial * rx;
+  ay += radial * ry;
+  if constexpr (Laminar) {
+    const Lanes tangential = m_b * velocity_coefficient;
+    ax += tangential * vx;
+    ay += tangential * vy;
+  }
+}
+
+// The terms of fluid_density_rate (rates.cpp) for one group, added to the lanes of rate.
+template <bool Padded, bool Diffuse, class Factor>
+SLOSHSPH_INLINE void density_group(const PairGroup& g, std::size_t a, const FluidArrays<2>& f,
+                                   const DensityCoefficients& c, double gx, double gy,
+                                   const Factor& kernel, Lanes& rate) {
+  Lanes xb, yb, vxb, vyb, m_b;
+  gather(f.x, g, xb, yb);
+  gather(f.v, g, vxb, vyb);
+  gather(f.m, g, m_b);
+  const Lanes rx = f.x[a][0] - xb, ry = f.x[a][1] - yb;
+  const Lanes vx = f.v[a][0] - vxb, vy = f.v[a][1] - vyb;
+  const Lanes r2 = rx * rx + ry * ry;
+  Lanes factor;
+  kernel_factor(kernel, r2, factor);
+  if constexpr (Padded) factor *= g.keep;
+  rate += m_b * factor * (vx * rx + vy * ry);
+  if constexpr (Diffuse) {
+    Lanes rho_b;
+    gather(f.rho, g, rho_b);
+    const Lanes difference = f.rho[a] - rho_b - (gx * rx + gy * ry);
+    rate += c.diffusion * difference * factor * r2 / (r2 + c.eps2) * (m_b / rho_b);
+  }
+}
+
+// Accelerations from the fluid pairs (no body force, no walls) of particles [first, last).
+template <bool Artificial, bool Laminar, class Factor>
+void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
+                        const FluidArrays<2>& f, const AccelerationCoefficients& c,
+                        const Factor& kernel, Vec<2>* out) {
+  PairGroup g;
+  for (std::size_t a = first; a < last; ++a) {
+    const auto n = list.of(a);
+    const Index self = static_cast<Index>(a);
+    Lanes ax = {}, ay = {};
+    std::uint32_t k = 0;
+    for (; k + lane_count <= n.count; k += lane_count) {
+      load_group<false>(n.index, k, n.count, self, g);
+      accelerate_group<false, Artificial, Laminar>(g, a, f, c, kernel, ax, ay);
+    }
+    if (k < n.count) {
+      load_group<true>(n.index, k, n.count, self, g);
+      accelerate_group<true, Artificial, Laminar>(g, a, f, c, kernel, ax, ay);
+    }
+    out[a] = Vec<2>(lane_sum(ax), lane_sum(ay));
+  }
+#if SLOSHSPH_LANES_AVX2
+  _mm256_zeroupper();  // SSE code after dirty upper halves runs slowly on some CPUs (Zen 5)
+#endif
+}
+
+// Density rates from the fluid pairs of particles [first, last).
+template <bool Diffuse, class Factor>
+void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
+                        const FluidArrays<2>& f, const DensityCoefficients& c,
+                        const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
+  const double gx = hydrostatic_gradient[0], gy = hydrostatic_gradient[1];
+  PairGroup g;
+  for (std::size_t a = first; a < last; ++a) {
+    const auto n = list.of(a);
+    const Index self = static_cast<Index>(a);
+    Lanes rate = {};
+    std::uint32_t k = 0;
+    for (; k + lane_count <= n.count; k += lane_count) {
+      load_group<false>(n.index, k, n.count, self, g);
+      density_group<false, Diffuse>(g, a, f, c, gx, gy, kernel, rate);
+    }
+    if (k < n.count) {
+      load_group<true>(n.index, k, n.count, self, g);
+      density_group<true, Diffuse>(g, a, f, c, gx, gy, kernel, rate);
+    }
+    out[a] = lane_sum(rate);
+  }
+#if SLOSHSPH_LANES_AVX2
+  _mm256_zeroupper();
+#endif
+}
