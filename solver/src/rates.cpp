@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -174,6 +175,20 @@ double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neig
 
 // 2-D, four pairs at a time: the same loops compiled twice, for the baseline target and for
 // AVX2 (rates_lanes.inc); the AVX2 copy runs where the CPU has it.
+// The packed per-particle rows the 2-D lane loops read: one 64-byte line per fluid particle.
+using LaneMask = long long __attribute__((vector_size(4 * sizeof(long long))));
+constexpr std::size_t packed_row = 8;
+enum PackedField : std::size_t {
+  packed_x,
+  packed_y,
+  packed_vx,
+  packed_vy,
+  packed_m,
+  packed_rho,
+  packed_pressure,  // P / rho^2
+  packed_inverse_rho,
+};
+
 struct PairGroup {
   Index b[lane_count];
   Lanes keep;  // 1 for listed pairs, 0 for the padding of a particle's last group
@@ -198,28 +213,64 @@ namespace avx2 {
 
 template <bool Artificial, bool Laminar, class Factor>
 void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const FluidArrays<2>& f, const AccelerationCoefficients& c,
+                        const double* packed, const AccelerationCoefficients& c,
                         const Factor& kernel, Vec<2>* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
-    avx2::acceleration_range<Artificial, Laminar>(first, last, list, f, c, kernel, out);
+    avx2::acceleration_range<Artificial, Laminar>(first, last, list, packed, c, kernel, out);
     return;
   }
 #endif
-  baseline::acceleration_range<Artificial, Laminar>(first, last, list, f, c, kernel, out);
+  baseline::acceleration_range<Artificial, Laminar>(first, last, list, packed, c, kernel, out);
 }
 
 template <bool Diffuse, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const FluidArrays<2>& f, const DensityCoefficients& c,
+                        const double* packed, const DensityCoefficients& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
-    avx2::density_rate_range<Diffuse>(first, last, list, f, c, hydrostatic_gradient, kernel, out);
+    avx2::density_rate_range<Diffuse>(first, last, list, packed, c, hydrostatic_gradient, kernel,
+                                      out);
     return;
   }
 #endif
-  baseline::density_rate_range<Diffuse>(first, last, list, f, c, hydrostatic_gradient, kernel, out);
+  baseline::density_rate_range<Diffuse>(first, last, list, packed, c, hydrostatic_gradient, kernel,
+                                        out);
+}
+
+// Fills the packed rows from fluid: positions, velocities, masses and densities, and with
+// Pressures also P / rho^2 and 1 / rho. Returns the first row, aligned to 64 bytes.
+template <bool Pressures>
+double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage) {
+  const std::size_t n = fluid.size();
+  storage.resize(packed_row * (n + 1));  // one row more leaves room to align
+  const std::size_t misalignment = reinterpret_cast<std::uintptr_t>(storage.data()) % 64;
+  double* rows = storage.data() + (misalignment ? (64 - misalignment) / sizeof(double) : 0);
+  const Vec<2>* x = fluid.position.data();
+  const Vec<2>* v = fluid.velocity.data();
+  const double* m = fluid.mass.data();
+  const double* rho = fluid.density.data();
+  const double* p = fluid.pressure.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    double* row = rows + packed_row * a;
+    row[packed_x] = x[a][0];
+    row[packed_y] = x[a][1];
+    row[packed_vx] = v[a][0];
+    row[packed_vy] = v[a][1];
+    row[packed_m] = m[a];
+    row[packed_rho] = rho[a];
+    if constexpr (Pressures) {
+      const double inverse = 1.0 / rho[a];
+      row[packed_pressure] = p[a] * inverse * inverse;
+      row[packed_inverse_rho] = inverse;
+    } else {
+      row[packed_pressure] = 0.0;
+      row[packed_inverse_rho] = 0.0;
+    }
+  }
+  return rows;
 }
 
 }  // namespace
@@ -266,6 +317,8 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
 
+  const double* packed = nullptr;
+  if constexpr (Dim == 2) packed = pack_rows<false>(fluid, packed_);
   std::visit(
       [&](const auto& k) {
         const auto kernel = factor_for(k);
@@ -274,10 +327,10 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
           const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
           if constexpr (Dim == 2) {
             if (diffuse) {
-              density_rate_range<true>(first, last, neighbours_, arrays, coefficients,
+              density_rate_range<true>(first, last, neighbours_, packed, coefficients,
                                        hydrostatic_gradient, kernel, density_rate);
             } else {
-              density_rate_range<false>(first, last, neighbours_, arrays, coefficients,
+              density_rate_range<false>(first, last, neighbours_, packed, coefficients,
                                         hydrostatic_gradient, kernel, density_rate);
             }
           } else {
@@ -310,14 +363,19 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   const bool artificial = model_.alpha != 0.0;
   const bool laminar = model_.mu != 0.0;
 
-  pressure_over_rho2_.resize(n);
-  inverse_density_.resize(n);
   const double* rho = fluid.density.data();
-  const double* p = fluid.pressure.data();
+  const double* packed = nullptr;
+  if constexpr (Dim == 2) {
+    packed = pack_rows<true>(fluid, packed_);
+  } else {
+    pressure_over_rho2_.resize(n);
+    inverse_density_.resize(n);
+    const double* p = fluid.pressure.data();
 #pragma omp parallel for schedule(static)
-  for (std::size_t a = 0; a < n; ++a) {
-    inverse_density_[a] = 1.0 / rho[a];
-    pressure_over_rho2_[a] = p[a] * inverse_density_[a] * inverse_density_[a];
+    for (std::size_t a = 0; a < n; ++a) {
+      inverse_density_[a] = 1.0 / rho[a];
+      pressure_over_rho2_[a] = p[a] * inverse_density_[a] * inverse_density_[a];
+    }
   }
 
   const FluidArrays<Dim> arrays{
@@ -340,16 +398,16 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
           const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
           if constexpr (Dim == 2) {
             if (artificial && laminar) {
-              acceleration_range<true, true>(first, last, neighbours_, arrays, coefficients, kernel,
+              acceleration_range<true, true>(first, last, neighbours_, packed, coefficients, kernel,
                                              out);
             } else if (artificial) {
-              acceleration_range<true, false>(first, last, neighbours_, arrays, coefficients,
+              acceleration_range<true, false>(first, last, neighbours_, packed, coefficients,
                                               kernel, out);
             } else if (laminar) {
-              acceleration_range<false, true>(first, last, neighbours_, arrays, coefficients,
+              acceleration_range<false, true>(first, last, neighbours_, packed, coefficients,
                                               kernel, out);
             } else {
-              acceleration_range<false, false>(first, last, neighbours_, arrays, coefficients,
+              acceleration_range<false, false>(first, last, neighbours_, packed, coefficients,
                                                kernel, out);
             }
           } else {

@@ -46,29 +46,38 @@ SLOSHSPH_INLINE void load_group(const Index* index, std::uint32_t k, std::uint32
   if constexpr (!Padded) {
     for (std::uint32_t j = 0; j < lane_count; ++j) g.b[j] = index[k + j];
   } else {
-    double keep[lane_count];
-    for (std::uint32_t j = 0; j < lane_count; ++j) {
-      const bool listed = k + j < count;
-      g.b[j] = listed ? index[k + j] : self;
-      keep[j] = listed ? 1.0 : 0.0;
-    }
-    std::memcpy(&g.keep, keep, sizeof(Lanes));
+    for (std::uint32_t j = 0; j < lane_count; ++j) g.b[j] = k + j < count ? index[k + j] : self;
+    // A compare rather than a store and a reload: no store-forwarding stall.
+    const LaneMask lane = {0, 1, 2, 3};
+    const Lanes one = {1.0, 1.0, 1.0, 1.0}, zero = {};
+    g.keep = lane + static_cast<long long>(k) < static_cast<long long>(count) ? one : zero;
   }
 }
 
-// Values are handed back through references: passing 32-byte vectors by value would change
-// the calling convention between the two copies.
-SLOSHSPH_INLINE void gather(const Vec<2>* v, const PairGroup& g, Lanes& x, Lanes& y) {
-  const double* p0 = v[g.b[0]].data();
-  const double* p1 = v[g.b[1]].data();
-  const double* p2 = v[g.b[2]].data();
-  const double* p3 = v[g.b[3]].data();
-  x = Lanes{p0[0], p1[0], p2[0], p3[0]};
-  y = Lanes{p0[1], p1[1], p2[1], p3[1]};
+// Each particle's row of the packed array (rates.cpp: packed_field): one 64-byte line, read
+// with two 32-byte loads per neighbour and turned into lanes by a 4 x 4 transpose. Values are
+// handed back through references: passing 32-byte vectors by value would change the calling
+// convention between the two copies.
+SLOSHSPH_INLINE void transpose(const Lanes& r0, const Lanes& r1, const Lanes& r2, const Lanes& r3,
+                               Lanes& f0, Lanes& f1, Lanes& f2, Lanes& f3) {
+  const LaneMask even = {0, 4, 2, 6}, odd = {1, 5, 3, 7}, low = {0, 1, 4, 5}, high = {2, 3, 6, 7};
+  const Lanes t0 = __builtin_shuffle(r0, r1, even), t1 = __builtin_shuffle(r0, r1, odd);
+  const Lanes t2 = __builtin_shuffle(r2, r3, even), t3 = __builtin_shuffle(r2, r3, odd);
+  f0 = __builtin_shuffle(t0, t2, low);
+  f1 = __builtin_shuffle(t1, t3, low);
+  f2 = __builtin_shuffle(t0, t2, high);
+  f3 = __builtin_shuffle(t1, t3, high);
 }
 
-SLOSHSPH_INLINE void gather(const double* v, const PairGroup& g, Lanes& out) {
-  out = Lanes{v[g.b[0]], v[g.b[1]], v[g.b[2]], v[g.b[3]]};
+// Fields [4 half, 4 half + 4) of the group's four rows, one lane per neighbour. Rows are
+// 64-byte aligned, so each half is one aligned load.
+SLOSHSPH_INLINE void gather_half(const double* packed, const PairGroup& g, int half, Lanes& f0,
+                                 Lanes& f1, Lanes& f2, Lanes& f3) {
+  const double* base = packed + 4 * half;
+  transpose(*reinterpret_cast<const Lanes*>(base + packed_row * g.b[0]),
+            *reinterpret_cast<const Lanes*>(base + packed_row * g.b[1]),
+            *reinterpret_cast<const Lanes*>(base + packed_row * g.b[2]),
+            *reinterpret_cast<const Lanes*>(base + packed_row * g.b[3]), f0, f1, f2, f3);
 }
 
 SLOSHSPH_INLINE double lane_sum(const Lanes& v) {  // in a fixed order
@@ -77,37 +86,31 @@ SLOSHSPH_INLINE double lane_sum(const Lanes& v) {  // in a fixed order
 
 // The terms of fluid_acceleration (rates.cpp) for one group, added to the lanes ax, ay.
 template <bool Padded, bool Artificial, bool Laminar, class Factor>
-SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, std::size_t a, const FluidArrays<2>& f,
+SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, const double* packed,
                                       const AccelerationCoefficients& c, const Factor& kernel,
                                       Lanes& ax, Lanes& ay) {
   const Lanes zero = {};
-  Lanes xb, yb, vxb, vyb, m_b, pressure_b;
-  gather(f.x, g, xb, yb);
-  gather(f.v, g, vxb, vyb);
-  gather(f.m, g, m_b);
-  gather(f.pressure_over_rho2, g, pressure_b);
-  const Lanes rx = f.x[a][0] - xb, ry = f.x[a][1] - yb;
-  const Lanes vx = f.v[a][0] - vxb, vy = f.v[a][1] - vyb;
+  Lanes xb, yb, vxb, vyb, m_b, rho_b, pressure_b, inverse_rho_b;
+  gather_half(packed, g, 0, xb, yb, vxb, vyb);
+  gather_half(packed, g, 1, m_b, rho_b, pressure_b, inverse_rho_b);
+  const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
+  const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   const Lanes r2 = rx * rx + ry * ry;
   Lanes factor;
   kernel_factor(kernel, r2, factor);
   if constexpr (Padded) factor *= g.keep;
-  Lanes gradient_coefficient = -(f.pressure_over_rho2[a] + pressure_b);
+  Lanes gradient_coefficient = -(row_a[packed_pressure] + pressure_b);
   Lanes velocity_coefficient = zero;
   if constexpr (Artificial || Laminar) {
-    Lanes rho_b;
-    gather(f.rho, g, rho_b);
-    const Lanes rho_sum = f.rho[a] + rho_b;
+    const Lanes rho_sum = row_a[packed_rho] + rho_b;
     const Lanes inverse = 1.0 / ((r2 + c.eps2) * rho_sum);
     if constexpr (Artificial) {
       const Lanes approach = vx * rx + vy * ry;
       gradient_coefficient += c.artificial * (approach < zero ? approach : zero) * inverse;
     }
     if constexpr (Laminar) {
-      Lanes inverse_rho_b;
-      gather(f.inverse_density, g, inverse_rho_b);
       velocity_coefficient =
-          c.laminar * factor * r2 * inverse * rho_sum * f.inverse_density[a] * inverse_rho_b;
+          c.laminar * factor * r2 * inverse * rho_sum * row_a[packed_inverse_rho] * inverse_rho_b;
     }
   }
   const Lanes radial = m_b * gradient_coefficient * factor;
@@ -122,24 +125,21 @@ SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, std::size_t a, const F
 
 // The terms of fluid_density_rate (rates.cpp) for one group, added to the lanes of rate.
 template <bool Padded, bool Diffuse, class Factor>
-SLOSHSPH_INLINE void density_group(const PairGroup& g, std::size_t a, const FluidArrays<2>& f,
+SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, const double* packed,
                                    const DensityCoefficients& c, double gx, double gy,
                                    const Factor& kernel, Lanes& rate) {
-  Lanes xb, yb, vxb, vyb, m_b;
-  gather(f.x, g, xb, yb);
-  gather(f.v, g, vxb, vyb);
-  gather(f.m, g, m_b);
-  const Lanes rx = f.x[a][0] - xb, ry = f.x[a][1] - yb;
-  const Lanes vx = f.v[a][0] - vxb, vy = f.v[a][1] - vyb;
+  Lanes xb, yb, vxb, vyb, m_b, rho_b, unused0, unused1;
+  gather_half(packed, g, 0, xb, yb, vxb, vyb);
+  gather_half(packed, g, 1, m_b, rho_b, unused0, unused1);
+  const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
+  const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   const Lanes r2 = rx * rx + ry * ry;
   Lanes factor;
   kernel_factor(kernel, r2, factor);
   if constexpr (Padded) factor *= g.keep;
   rate += m_b * factor * (vx * rx + vy * ry);
   if constexpr (Diffuse) {
-    Lanes rho_b;
-    gather(f.rho, g, rho_b);
-    const Lanes difference = f.rho[a] - rho_b - (gx * rx + gy * ry);
+    const Lanes difference = row_a[packed_rho] - rho_b - (gx * rx + gy * ry);
     rate += c.diffusion * difference * factor * r2 / (r2 + c.eps2) * (m_b / rho_b);
   }
 }
@@ -147,21 +147,22 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, std::size_t a, const Flui
 // Accelerations from the fluid pairs (no body force, no walls) of particles [first, last).
 template <bool Artificial, bool Laminar, class Factor>
 void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const FluidArrays<2>& f, const AccelerationCoefficients& c,
+                        const double* packed, const AccelerationCoefficients& c,
                         const Factor& kernel, Vec<2>* out) {
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
     const Index self = static_cast<Index>(a);
+    const double* row_a = packed + packed_row * a;
     Lanes ax = {}, ay = {};
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      accelerate_group<false, Artificial, Laminar>(g, a, f, c, kernel, ax, ay);
+      accelerate_group<false, Artificial, Laminar>(g, row_a, packed, c, kernel, ax, ay);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
-      accelerate_group<true, Artificial, Laminar>(g, a, f, c, kernel, ax, ay);
+      accelerate_group<true, Artificial, Laminar>(g, row_a, packed, c, kernel, ax, ay);
     }
     out[a] = Vec<2>(lane_sum(ax), lane_sum(ay));
   }
@@ -173,22 +174,23 @@ void acceleration_range(std::size_t first, std::size_t last, const NeighbourList
 // Density rates from the fluid pairs of particles [first, last).
 template <bool Diffuse, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const FluidArrays<2>& f, const DensityCoefficients& c,
+                        const double* packed, const DensityCoefficients& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
   const double gx = hydrostatic_gradient[0], gy = hydrostatic_gradient[1];
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
     const Index self = static_cast<Index>(a);
+    const double* row_a = packed + packed_row * a;
     Lanes rate = {};
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      density_group<false, Diffuse>(g, a, f, c, gx, gy, kernel, rate);
+      density_group<false, Diffuse>(g, row_a, packed, c, gx, gy, kernel, rate);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
-      density_group<true, Diffuse>(g, a, f, c, gx, gy, kernel, rate);
+      density_group<true, Diffuse>(g, row_a, packed, c, gx, gy, kernel, rate);
     }
     out[a] = lane_sum(rate);
   }

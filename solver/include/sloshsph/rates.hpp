@@ -64,8 +64,11 @@ class RateEvaluator {
 
   ModelParameters model_;
   NeighbourList<Dim> neighbours_;
-  double skin_ = 0.0;                       // of the last candidate build
-  std::vector<double> pressure_over_rho2_;  // P / rho^2 per fluid particle, for the pressure term
+  double skin_ = 0.0;  // of the last candidate build
+  // 2-D: one 64-byte row per fluid particle (x, v, m, rho, P / rho^2, 1 / rho), so that the
+  // lane loops read each neighbour with two loads. 3-D: P / rho^2 and 1 / rho arrays.
+  std::vector<double> packed_;
+  std::vector<double> pressure_over_rho2_;
   std::vector<double> inverse_density_;
   std::vector<std::vector<WallContact>> wall_contacts_;  // per neighbour-list chunk
 };
