@@ -109,8 +109,11 @@ TEST(VerletList, RefreshedListEqualsAFreshSearchBitForBit) {
     RateEvaluator<2> reused(model), fresh(model);
     build_fresh(reused, s.fluid, skin);
     EXPECT_GT(reused.neighbours().candidate_count(), reused.neighbours().pair_count());
-    CellList<2> wall_cells;
+    // Wall cells half a skin larger let the reused evaluator keep its wall candidates too; the
+    // fresh one searches the walls at every evaluation.
+    CellList<2> wall_cells, wider_wall_cells;
     wall_cells.build(s.walls.position, reused.wall_interaction_radius());
+    wider_wall_cells.build(s.walls.position, reused.wall_interaction_radius() + 0.5 * skin);
     const Vec<2> body_force(-0.8, -9.81);
     for (unsigned round = 0; round < 4; ++round) {
       // Just under half the skin: many pairs cross the support, none is missed.
@@ -124,15 +127,19 @@ TEST(VerletList, RefreshedListEqualsAFreshSearchBitForBit) {
       ParticleSet<2> fluid_a = s.fluid, fluid_b = s.fluid;
       ParticleSet<2> walls_a = s.walls, walls_b = s.walls;
       reused.evaluate_density_rate(fluid_a, body_force);
-      reused.evaluate_acceleration(fluid_a, walls_a, wall_cells, body_force);
+      reused.evaluate_acceleration(fluid_a, walls_a, wider_wall_cells, body_force);
       fresh.evaluate_density_rate(fluid_b, body_force);
       fresh.evaluate_acceleration(fluid_b, walls_b, wall_cells, body_force);
       for (std::size_t i = 0; i < s.fluid.size(); ++i) {
         ASSERT_EQ(fluid_a.density_rate[i], fluid_b.density_rate[i]) << i;
         ASSERT_EQ(fluid_a.acceleration[i], fluid_b.acceleration[i]) << i;
       }
-      for (std::size_t w = 0; w < s.walls.size(); ++w)
+      std::size_t pressed = 0;
+      for (std::size_t w = 0; w < s.walls.size(); ++w) {
         ASSERT_EQ(walls_a.wall_force[w], walls_b.wall_force[w]) << w;
+        pressed += walls_a.wall_force[w].squaredNorm() > 0.0;
+      }
+      EXPECT_GT(pressed, 20u) << "the block should press on the walls";
       // Back to the build's positions (up to round-off far below the margin kept in the test).
       displace(s.fluid, -0.4999 * skin, 100 + round);
     }

@@ -25,9 +25,11 @@ void Integrator<Dim>::update_pressure(ParticleSet<Dim>& fluid) const {
 template <int Dim>
 void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
   if (!walls_indexed_) {
-    // Walls never move. Cells as small as the wall force's range keep the wall candidates of
-    // each fluid particle few.
-    wall_cells_.build(state.walls.position, rates_.wall_interaction_radius());
+    // Walls never move. Cells as small as the wall force's range plus half the skin keep the
+    // wall candidates of each fluid particle few, and let them serve as long as the fluid
+    // neighbour candidates do.
+    wall_cells_.build(state.walls.position,
+                      rates_.wall_interaction_radius() + 0.5 * neighbour_skin());
     walls_indexed_ = true;
   }
   if (reorder_step(state)) {

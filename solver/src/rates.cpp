@@ -385,6 +385,23 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   const std::size_t chunk_size = NeighbourList<Dim>::chunk_size;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
   wall_contacts_.resize(chunk_count);
+  // The wall candidates of the neighbour list's build serve while it does: walls do not move,
+  // and no fluid particle has moved half the skin since (the cells must reach that far).
+  // Otherwise they are found anew, within the wall range, at the current positions.
+  const double reuse_reach = model_.wall_r0 + 0.5 * skin_;
+  const bool reuse_walls = skin_ > 0.0 && wall_cells.cell_size() >= reuse_reach;
+  const bool rebuild_walls = !reuse_walls || wall_candidates_build_ != neighbours_.build_count() ||
+                             wall_candidates_walls_ != walls.size() ||
+                             wall_candidate_end_.size() != n;
+  const double wall_reach = reuse_walls ? reuse_reach : model_.wall_r0;
+  const double wall_reach2 = wall_reach * wall_reach;
+  const VecD* from = reuse_walls ? neighbours_.reference_positions().data() : arrays.x;
+  if (rebuild_walls) {
+    wall_candidates_.resize(chunk_count);
+    wall_candidate_end_.resize(n);
+    wall_candidates_build_ = reuse_walls ? neighbours_.build_count() : 0;
+    wall_candidates_walls_ = walls.size();
+  }
   VecD* out = fluid.acceleration.data();
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
 
@@ -429,20 +446,37 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
               }
             }
           }
+          // Wall candidates: the walls within wall_reach of each particle at the positions
+          // `from`, in ascending wall order (so that the sums do not depend on the cells).
+          std::vector<Index>& candidates = wall_candidates_[c];
+          if (rebuild_walls) {
+            candidates.clear();
+            for (std::size_t a = first; a < last; ++a) {
+              const VecD xa = from[a];
+              const std::size_t begin = candidates.size();
+              wall_cells.for_each_candidate(xa, [&](Index w) {
+                if ((xa - xw[w]).squaredNorm() < wall_reach2) candidates.push_back(w);
+              });
+              std::sort(candidates.begin() + static_cast<std::ptrdiff_t>(begin), candidates.end());
+              wall_candidate_end_[a] = static_cast<std::uint32_t>(candidates.size());
+            }
+          }
           auto& contacts = wall_contacts_[c];
           contacts.clear();
+          std::uint32_t k = 0;
           for (std::size_t a = first; a < last; ++a) {
             VecD acceleration = body_force + out[a];
             const VecD xa = arrays.x[a];
             const double m_a = arrays.m[a];
-            wall_cells.for_each_candidate(xa, [&](Index w) {
+            for (const std::uint32_t end = wall_candidate_end_[a]; k < end; ++k) {
+              const Index w = candidates[k];
               const VecD r_aw = xa - xw[w];
               const double r2 = r_aw.squaredNorm();
-              if (r2 >= wall_r0_2 || r2 <= 0.0) return;
+              if (r2 >= wall_r0_2 || r2 <= 0.0) continue;
               const VecD push = wall.acceleration(r_aw, r2);
               acceleration += push;
               contacts.push_back({w, -m_a * push});
-            });
+            }
             out[a] = acceleration;
           }
         }

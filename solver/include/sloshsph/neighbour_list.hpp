@@ -58,6 +58,8 @@ class NeighbourList {
   // Candidate pairs (each from both sides) of the last build, and the number of builds so far.
   std::uint64_t candidate_count() const { return candidate_count_; }
   std::uint64_t build_count() const { return build_count_; }
+  // The positions the candidates were built for.
+  const std::vector<VecD>& reference_positions() const { return reference_; }
 
  private:
   struct Chunk {

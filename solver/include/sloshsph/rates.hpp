@@ -47,7 +47,9 @@ class RateEvaluator {
   void evaluate_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& walls,
                              const CellList<Dim>& wall_cells, const Vec<Dim>& body_force);
 
-  // The range of the wall force: the smallest cell size the wall cell list may have.
+  // The range of the wall force: the smallest cell size the wall cell list may have. With
+  // cells of wall_interaction_radius() + skin / 2 (skin of build_neighbours), the walls near each
+  // fluid particle are found once per neighbour build instead of in every evaluation.
   double wall_interaction_radius() const { return model_.wall_r0; }
   // Fluid-fluid pairs within the support in the last neighbour list (each pair counted from both
   // sides); every evaluation visits exactly these.
@@ -71,6 +73,12 @@ class RateEvaluator {
   std::vector<double> pressure_over_rho2_;
   std::vector<double> inverse_density_;
   std::vector<std::vector<WallContact>> wall_contacts_;  // per neighbour-list chunk
+  // Walls within reach of each fluid particle, ascending, per chunk (each particle's end in its
+  // chunk's list), and the neighbour-list build (0: none) and wall count they belong to.
+  std::vector<std::vector<Index>> wall_candidates_;
+  std::vector<std::uint32_t> wall_candidate_end_;
+  std::uint64_t wall_candidates_build_ = 0;
+  std::size_t wall_candidates_walls_ = 0;
 };
 
 extern template class RateEvaluator<2>;
