@@ -288,6 +288,14 @@ template <int Dim>
 void RateEvaluator<Dim>::refresh_neighbours(const ParticleSet<Dim>& fluid) {
   if (neighbours_.particle_count() != fluid.size())
     throw std::logic_error("neighbour refresh: candidates are stale");
+#ifdef SLOSHSPH_AVX2_CLONES
+  if constexpr (Dim == 2) {
+    if (cpu_has_avx2()) {
+      neighbours_.refresh(fluid.position, model_.support(), avx2::compact_candidates);
+      return;
+    }
+  }
+#endif
   neighbours_.refresh(fluid.position, model_.support());
 }
 

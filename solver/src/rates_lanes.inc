@@ -198,3 +198,58 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
   _mm256_zeroupper();
 #endif
 }
+
+#if SLOSHSPH_LANES_AVX2
+// NeighbourList::compact four candidates at a time: the same squared distances (dx^2 + dy^2,
+// each exactly rounded) and the same test, so the same list. _mm256_hadd_pd leaves the
+// distances in the lane order 0, 2, 1, 3; the table turns each accept mask into the kept
+// candidates in their own order, which one permute moves to the front of the four.
+struct CompactionTable {
+  alignas(16) std::int32_t order[16][4];
+  std::uint32_t kept[16];
+};
+constexpr CompactionTable make_compaction_table() {
+  CompactionTable t{};
+  constexpr int bit_of_candidate[4] = {0, 2, 1, 3};
+  for (int mask = 0; mask < 16; ++mask) {
+    std::uint32_t kept = 0;
+    for (int j = 0; j < 4; ++j) {
+      if (mask & (1 << bit_of_candidate[j])) t.order[mask][kept++] = j;
+    }
+    t.kept[mask] = kept;
+  }
+  return t;
+}
+constexpr CompactionTable compaction_table = make_compaction_table();
+
+std::uint32_t compact_candidates(const Vec<2>& xa, const Index* candidate, std::uint32_t count,
+                                 const Vec<2>* x, double support2, Index* out) {
+  const __m128d xa_half = _mm_loadu_pd(xa.data());
+  const __m256d xa_twice = _mm256_insertf128_pd(_mm256_castpd128_pd256(xa_half), xa_half, 1);
+  const __m256d limit = _mm256_set1_pd(support2);
+  std::uint32_t used = 0, k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const Index* b = candidate + k;
+    const __m256d p01 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(x[b[0]].data())),
+                                             _mm_loadu_pd(x[b[1]].data()), 1);
+    const __m256d p23 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(x[b[2]].data())),
+                                             _mm_loadu_pd(x[b[3]].data()), 1);
+    const __m256d d01 = _mm256_sub_pd(xa_twice, p01), d23 = _mm256_sub_pd(xa_twice, p23);
+    const __m256d r2 = _mm256_hadd_pd(_mm256_mul_pd(d01, d01), _mm256_mul_pd(d23, d23));
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(r2, limit, _CMP_LT_OQ));
+    const __m128i order =
+        _mm_load_si128(reinterpret_cast<const __m128i*>(compaction_table.order[mask]));
+    const __m128 four = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(b)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + used),
+                     _mm_castps_si128(_mm_permutevar_ps(four, order)));
+    used += compaction_table.kept[mask];
+  }
+  for (; k < count; ++k) {
+    const Index b = candidate[k];
+    out[used] = b;
+    used += static_cast<std::uint32_t>((xa - x[b]).squaredNorm() < support2);
+  }
+  _mm256_zeroupper();
+  return used;
+}
+#endif

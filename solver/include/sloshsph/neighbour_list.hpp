@@ -46,7 +46,30 @@ class NeighbourList {
 
   // From the candidates, lists the pairs with |x_a - x_b| < support on points (the candidates'
   // points, moved by less than half the skin).
-  void refresh(const std::vector<VecD>& points, double support);
+  void refresh(const std::vector<VecD>& points, double support) {
+    refresh(points, support,
+            [](const VecD& xa, const Index* candidate, std::uint32_t count, const VecD* x,
+               double support2,
+               Index* out) { return compact(xa, candidate, count, x, support2, out); });
+  }
+  // The same with compact(xa, candidates, count, x, support2, out), which writes the candidates
+  // b with |xa - x[b]|^2 < support2 to out in their order and returns how many; it may write up
+  // to 4 entries past them (e.g. whole SIMD groups), and must decide with exactly that test.
+  template <class Compact>
+  void refresh(const std::vector<VecD>& points, double support, const Compact& compact);
+
+  // Branch-free compaction: each candidate is written, and kept by advancing only when it lies
+  // within the radius (the accept test is unpredictable, so a branch would stall).
+  static std::uint32_t compact(const VecD& xa, const Index* candidate, std::uint32_t count,
+                               const VecD* x, double support2, Index* out) {
+    std::uint32_t used = 0;
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const Index b = candidate[k];
+      out[used] = b;
+      used += static_cast<std::uint32_t>((xa - x[b]).squaredNorm() < support2);
+    }
+    return used;
+  }
 
   Neighbours of(std::size_t a) const {
     const Chunk& chunk = chunks_[a / chunk_size];
@@ -128,9 +151,10 @@ void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
       candidate_start_[a] = static_cast<std::uint32_t>(first);
       candidate_end_[a] = static_cast<std::uint32_t>(used);
     }
-    // Room for the refreshed pairs: at most every candidate (allocation only while growing).
     Chunk& chunk = chunks_[c];
-    if (chunk.index.size() < used) chunk.index.resize(used + used / 8);
+    // Room for the refreshed pairs: at most every candidate, and 4 more that a SIMD compaction
+    // may write past them (allocation only while growing).
+    if (chunk.index.size() < used + 4) chunk.index.resize(used + used / 8 + 8);
     candidates += used;
   }
   candidate_count_ = candidates;
@@ -155,7 +179,9 @@ bool NeighbourList<Dim>::needs_rebuild(const std::vector<VecD>& points, double s
 }
 
 template <int Dim>
-void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support) {
+template <class Compact>
+void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support,
+                                 const Compact& compact) {
   const std::size_t n = points.size();
   const double support2 = support * support;
   const std::size_t chunk_count = chunks_.size();
@@ -167,19 +193,15 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
     Chunk& chunk = chunks_[c];
     const Index* candidate = chunk.candidate.data();
     Index* index = chunk.index.data();
-    std::size_t used = 0;
+    std::uint32_t used = 0;
     const std::size_t last = std::min(n, (c + 1) * chunk_size);
     for (std::size_t a = c * chunk_size; a < last; ++a) {
-      const VecD xa = x[a];
-      start_[a] = static_cast<std::uint32_t>(used);
-      const std::uint32_t end = candidate_end_[a];
-      // Branch-free compaction, as in the build; the order of the candidates is kept.
-      for (std::uint32_t k = candidate_start_[a]; k < end; ++k) {
-        const Index b = candidate[k];
-        index[used] = b;
-        used += static_cast<std::size_t>((xa - x[b]).squaredNorm() < support2);
-      }
-      count_[a] = static_cast<std::uint32_t>(used - start_[a]);
+      start_[a] = used;
+      const std::uint32_t first = candidate_start_[a];
+      const std::uint32_t kept =
+          compact(x[a], candidate + first, candidate_end_[a] - first, x, support2, index + used);
+      count_[a] = kept;
+      used += kept;
     }
     pairs += used;
   }
