@@ -60,7 +60,9 @@ void prepare(StageFixture& f, const BenchOptions& options) {
   f.fluid_cells.build(f.state.fluid.position,
                       f.spec.model.support() + f.integrator->neighbour_skin(),
                       Integrator<2>::fluid_cells_per_support);
-  f.wall_cells.build(f.state.walls.position, f.rates->wall_interaction_radius());
+  // As the integrator builds them: half a skin wider, so that wall candidates are reused.
+  f.wall_cells.build(f.state.walls.position,
+                     f.rates->wall_interaction_radius() + 0.5 * f.integrator->neighbour_skin());
   f.rates->build_neighbours(f.state.fluid, f.fluid_cells, f.integrator->neighbour_skin());
   const double n = static_cast<double>(f.state.fluid.size());
   std::printf(
