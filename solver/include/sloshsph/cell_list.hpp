@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "sloshsph/periodic.hpp"
 #include "sloshsph/types.hpp"
 
 namespace sloshsph {
@@ -30,6 +31,14 @@ class CellList {
   // Cells of radius / cells_per_radius over the points' bounding box; queries visit the cells
   // within cells_per_radius of the query's cell, so they see every point within radius. Smaller
   // cells (2 per radius) cut the candidates per query from 9 r^2 to 6.25 r^2 in 2-D.
+  // Periodic axes: there the grid spans the period (cells of at least the asked-for size tile
+  // it) and queries wrap around it. Points must lie wrapped in the box. Set before build().
+  void set_periodic(const PeriodicBox<Dim>& box) {
+    box_ = box;
+    periodic_ = box.any();
+  }
+  const PeriodicBox<Dim>& box() const { return box_; }
+
   void build(const std::vector<VecD>& points, double radius, int cells_per_radius = 1) {
     // Slightly larger cells so that rounding in floor() can never put two points closer than
     // the radius more than cells_per_radius cells apart.
@@ -105,6 +114,7 @@ class CellList {
   template <class VisitRange>
   void for_each_candidate_range(const VecD& x, VisitRange&& visit) const {
     if (sorted_.empty()) return;
+    if (periodic_) return for_each_candidate_range_periodic(x, visit);
     std::array<long, Dim> lo, hi;
     for (int d = 0; d < Dim; ++d) {
       const long c = floor_to_long((x[d] - origin_[d]) * inverse_cell_size_);
@@ -155,6 +165,80 @@ class CellList {
       origin_[d] = lo[d];
       dims_[d] = floor_to_long((hi[d] - lo[d]) * inverse_cell_size_) + 1;
     }
+    if (periodic_) set_periodic_grid();
+  }
+
+  // On a periodic axis the grid starts at the box's lower corner and has floor(length / cell)
+  // cells; the last one takes the remainder of the period (it is larger, never smaller, so
+  // two points in cells more than cells_per_radius apart, across the seam or not, are still
+  // farther apart than the radius).
+  void set_periodic_grid() {
+    for (int d = 0; d < Dim; ++d) {
+      if (!box_.is_periodic(d)) continue;
+      origin_[d] = box_.lower[d];
+      dims_[d] = std::max(1L, floor_to_long(box_.length[d] * inverse_cell_size_));
+    }
+  }
+
+  // Cell intervals [first, last] along one axis around cell c, at most two (split at the seam
+  // of a periodic axis); none when the query lies beyond a non-periodic axis's grid.
+  int axis_spans(int d, long c, std::array<long, 4>& span) const {
+    const long dims = dims_[d];
+    if (!box_.is_periodic(d)) {
+      span[0] = std::max(c - reach_, 0L);
+      span[1] = std::min(c + reach_, dims - 1);
+      return span[0] <= span[1] ? 1 : 0;
+    }
+    if (2 * reach_ + 1 >= dims) {  // the whole period, each cell once
+      span[0] = 0, span[1] = dims - 1;
+      return 1;
+    }
+    c = std::clamp(c, 0L, dims - 1);
+    const long lo = c - reach_, hi = c + reach_;
+    if (lo < 0) {
+      span[0] = lo + dims, span[1] = dims - 1, span[2] = 0, span[3] = hi;
+      return 2;
+    }
+    if (hi >= dims) {
+      span[0] = lo, span[1] = dims - 1, span[2] = 0, span[3] = hi - dims;
+      return 2;
+    }
+    span[0] = lo, span[1] = hi;
+    return 1;
+  }
+
+  // for_each_candidate_range with periodic axes: the query's cell is taken from its wrapped
+  // position, and the neighbouring cells wrap around each periodic axis.
+  template <class VisitRange>
+  void for_each_candidate_range_periodic(const VecD& x, VisitRange& visit) const {
+    const VecD xw = box_.wrap(x);
+    std::array<std::array<long, 4>, Dim> spans;
+    std::array<int, Dim> count;
+    for (int d = 0; d < Dim; ++d) {
+      const long c = floor_to_long((xw[d] - origin_[d]) * inverse_cell_size_);
+      count[d] = axis_spans(d, c, spans[d]);
+      if (count[d] == 0) return;
+    }
+    auto visit_rows = [&](long row_base) {  // every x-span of one row of cells
+      for (int s = 0; s < count[0]; ++s)
+        visit_row(row_base + spans[0][2 * s], row_base + spans[0][2 * s + 1], visit);
+    };
+    if constexpr (Dim == 1) {
+      visit_rows(0);
+    } else if constexpr (Dim == 2) {
+      for (int sy = 0; sy < count[1]; ++sy) {
+        for (long y = spans[1][2 * sy]; y <= spans[1][2 * sy + 1]; ++y) visit_rows(y * dims_[0]);
+      }
+    } else {
+      for (int sz = 0; sz < count[2]; ++sz) {
+        for (long z = spans[2][2 * sz]; z <= spans[2][2 * sz + 1]; ++z) {
+          for (int sy = 0; sy < count[1]; ++sy) {
+            for (long y = spans[1][2 * sy]; y <= spans[1][2 * sy + 1]; ++y)
+              visit_rows((z * dims_[1] + y) * dims_[0]);
+          }
+        }
+      }
+    }
   }
   std::size_t cell_count_from_dims() const {
     std::size_t total = 1;
@@ -175,6 +259,8 @@ class CellList {
     return index;
   }
 
+  PeriodicBox<Dim> box_;
+  bool periodic_ = false;
   long reach_ = 1;  // cells per radius
   double cell_size_ = 1.0;
   double inverse_cell_size_ = 1.0;

@@ -11,6 +11,9 @@
 // so the refreshed list (and every sum over it) depends only on the current positions and
 // order of the particles, never on when the candidates were built or how large the skin is:
 // a run restored from a checkpoint sees the same lists as the uninterrupted run.
+//
+// On the periodic axes of the cell list's box, distances are minimum images; the list is
+// otherwise the same (lists of periodic and plain runs are built by the same loops).
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -85,12 +88,29 @@ class NeighbourList {
   const std::vector<VecD>& reference_positions() const { return reference_; }
 
  private:
+  // The same with the pair distance of one case: the minimum image when Periodic.
+  template <bool Periodic>
+  void build_candidates_with(const std::vector<VecD>& points, const CellList<Dim>& cells,
+                             double radius);
+  // compact() with minimum-image distances on the box's periodic axes.
+  std::uint32_t compact_periodic(const VecD& xa, const Index* candidate, std::uint32_t count,
+                                 const VecD* x, double support2, Index* out) const {
+    std::uint32_t used = 0;
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const Index b = candidate[k];
+      out[used] = b;
+      used += static_cast<std::uint32_t>(box_.displacement(xa, x[b]).squaredNorm() < support2);
+    }
+    return used;
+  }
+
   struct Chunk {
     std::vector<Index> candidate;  // each particle's candidates, ascending
     std::vector<Index> index;      // each particle's neighbours within the support
   };
 
   std::vector<Chunk> chunks_;
+  PeriodicBox<Dim> box_;                        // of the cells the candidates were built from
   std::vector<VecD> reference_;                 // positions at the candidates' build
   std::vector<std::uint32_t> candidate_start_;  // first candidate of each particle in its chunk
   std::vector<std::uint32_t> candidate_end_;
@@ -104,6 +124,15 @@ class NeighbourList {
 template <int Dim>
 void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
                                           const CellList<Dim>& cells, double radius) {
+  box_ = cells.box();
+  if (box_.any()) return build_candidates_with<true>(points, cells, radius);
+  build_candidates_with<false>(points, cells, radius);
+}
+
+template <int Dim>
+template <bool Periodic>
+void NeighbourList<Dim>::build_candidates_with(const std::vector<VecD>& points,
+                                               const CellList<Dim>& cells, double radius) {
   const std::size_t n = points.size();
   const double radius2 = radius * radius;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
@@ -136,7 +165,8 @@ void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
         for (Index k = begin; k < end; ++k) {
           const Index b = sorted[k];
           out[used] = b;
-          used += static_cast<std::size_t>(((xa - x[b]).squaredNorm() < radius2) & (b != a));
+          const double r2 = pair_vector<Periodic>(box_, xa, x[b]).squaredNorm();
+          used += static_cast<std::size_t>((r2 < radius2) & (b != a));
         }
       });
       // Ascending order: an insertion sort, which is nearly linear here, because the particles
@@ -170,8 +200,15 @@ bool NeighbourList<Dim>::needs_rebuild(const std::vector<VecD>& points, double s
   const VecD* x = points.data();
   const VecD* x0 = reference_.data();
   // max is exact, so the reduction is the same for any thread count.
+  // On periodic axes a particle that crossed the seam has moved by the minimum image.
+  if (box_.any()) {
 #pragma omp parallel for schedule(static) reduction(max : largest2)
-  for (std::size_t i = 0; i < n; ++i) largest2 = std::max(largest2, (x[i] - x0[i]).squaredNorm());
+    for (std::size_t i = 0; i < n; ++i)
+      largest2 = std::max(largest2, box_.displacement(x[i], x0[i]).squaredNorm());
+  } else {
+#pragma omp parallel for schedule(static) reduction(max : largest2)
+    for (std::size_t i = 0; i < n; ++i) largest2 = std::max(largest2, (x[i] - x0[i]).squaredNorm());
+  }
   // Two points approach by at most 2 * largest; a pair within the support now was then within
   // support + 2 * largest < support + skin. The factor keeps the test clear of round-off.
   const double half_skin = 0.5 * skin * (1.0 - 1e-9);
@@ -185,6 +222,7 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
   const std::size_t n = points.size();
   const double support2 = support * support;
   const std::size_t chunk_count = chunks_.size();
+  const bool periodic = box_.any();
   const VecD* x = points.data();
   std::uint64_t pairs = 0;
 
@@ -198,8 +236,12 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
     for (std::size_t a = c * chunk_size; a < last; ++a) {
       start_[a] = used;
       const std::uint32_t first = candidate_start_[a];
+      // Periodic runs: minimum images (the given compaction is for plain distances).
       const std::uint32_t kept =
-          compact(x[a], candidate + first, candidate_end_[a] - first, x, support2, index + used);
+          periodic ? compact_periodic(x[a], candidate + first, candidate_end_[a] - first, x,
+                                      support2, index + used)
+                   : compact(x[a], candidate + first, candidate_end_[a] - first, x, support2,
+                             index + used);
       count_[a] = kept;
       used += kept;
     }
