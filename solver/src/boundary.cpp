@@ -2,15 +2,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <variant>
 
 #include "sloshsph/kernels.hpp"
 
 namespace sloshsph {
+namespace {
+
+// Calls f with std::true_type when the box has a periodic axis, else std::false_type: the
+// loops are compiled once for each, and plain runs form plain differences.
+template <int Dim, class F>
+void with_periodic(const PeriodicBox<Dim>& box, F&& f) {
+  if (box.any()) {
+    f(std::true_type{});
+  } else {
+    f(std::false_type{});
+  }
+}
+
+}  // namespace
 
 template <int Dim>
 void BoundaryModel<Dim>::index(const ParticleSet<Dim>& boundary) {
   empty_ = boundary.size() == 0;
+  cells_.set_periodic(box_);
   cells_.build(boundary.position, model_.support());
 }
 
@@ -21,99 +37,136 @@ void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleS
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
   const std::size_t n = boundary.size();
-  std::visit(
-      [&](const auto& k) {
+  const bool pressure_coupled = this->pressure_coupled();
+  const bool viscous = this->viscous();
+  with_periodic(box_, [&](auto periodic) {
+    constexpr bool P = decltype(periodic)::value;
+    std::visit(
+        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-        for (std::size_t w = 0; w < n; ++w) {
-          const Vec<Dim> xw = boundary.position[w];
-          double weight = 0.0, pressure = 0.0;
-          fluid_cells.for_each_candidate(xw, [&](Index f) {
-            const Vec<Dim> r_wf = xw - fluid.position[f];
-            const double r2 = r_wf.squaredNorm();
-            if (r2 >= support2) return;
-            const double wf = k.value(std::sqrt(r2));
-            weight += wf;
-            pressure += (fluid.pressure[f] + fluid.density[f] * body_force.dot(r_wf)) * wf;
-          });
-          // No tension at a wall: fuel does not stick to the skins.
-          const double p = weight > 0.0 ? std::max(0.0, pressure / weight) : 0.0;
-          boundary.pressure[w] = p;
-          boundary.density[w] = eos_.density(p);
-        }
-      },
-      kernel);
+          for (std::size_t w = 0; w < n; ++w) {
+            const Vec<Dim> xw = boundary.position[w];
+            double weight = 0.0, pressure = 0.0;
+            Vec<Dim> velocity = Vec<Dim>::Zero();
+            fluid_cells.for_each_candidate(xw, [&](Index f) {
+              const Vec<Dim> r_wf = pair_vector<P>(box_, xw, fluid.position[f]);
+              const double r2 = r_wf.squaredNorm();
+              if (r2 >= support2) return;
+              const double wf = k.value(std::sqrt(r2));
+              weight += wf;
+              pressure += (fluid.pressure[f] + fluid.density[f] * body_force.dot(r_wf)) * wf;
+              if (viscous) velocity += wf * fluid.velocity[f];
+            });
+            if (pressure_coupled) {
+              // No tension at a wall: fuel does not stick to the skins.
+              const double p = weight > 0.0 ? std::max(0.0, pressure / weight) : 0.0;
+              boundary.pressure[w] = p;
+              boundary.density[w] = eos_.density(p);
+            }
+            // No-slip: the wall (at rest) is midway between the fluid and its image.
+            if (viscous)
+              boundary.velocity[w] = weight > 0.0 ? Vec<Dim>(-velocity / weight) : Vec<Dim>::Zero();
+          }
+        },
+        kernel);
+  });
 }
 
 template <int Dim>
 void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid,
                                           const ParticleSet<Dim>& boundary) const {
-  if (empty_) return;
+  if (empty_ || !pressure_coupled()) return;
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
   const std::size_t n = fluid.size();
-  std::visit(
-      [&](const auto& k) {
+  with_periodic(box_, [&](auto periodic) {
+    constexpr bool P = decltype(periodic)::value;
+    std::visit(
+        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-        for (std::size_t a = 0; a < n; ++a) {
-          const Vec<Dim> xa = fluid.position[a];
-          const Vec<Dim> va = fluid.velocity[a];
-          double rate = 0.0;
-          cells_.for_each_candidate(xa, [&](Index w) {
-            const Vec<Dim> r_aw = xa - boundary.position[w];
-            const double r2 = r_aw.squaredNorm();
-            if (r2 >= support2) return;
-            rate += boundary.mass[w] * va.dot(k.factor(std::sqrt(r2)) * r_aw);  // boundary at rest
-          });
-          fluid.density_rate[a] += rate;
-        }
-      },
-      kernel);
+          for (std::size_t a = 0; a < n; ++a) {
+            const Vec<Dim> xa = fluid.position[a];
+            const Vec<Dim> va = fluid.velocity[a];
+            double rate = 0.0;
+            cells_.for_each_candidate(xa, [&](Index w) {
+              const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
+              const double r2 = r_aw.squaredNorm();
+              if (r2 >= support2) return;
+              rate += boundary.mass[w] * va.dot(k.factor(std::sqrt(r2)) * r_aw);  // wall at rest
+            });
+            fluid.density_rate[a] += rate;
+          }
+        },
+        kernel);
+  });
 }
 
 template <int Dim>
 void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
                                           const CellList<Dim>& fluid_cells) const {
   if (empty_) return;
+  const bool pressure_coupled = this->pressure_coupled();
+  const bool viscous = this->viscous();
+  if (!pressure_coupled && !viscous) return;
   const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
+  const double eps2 = 0.01 * model_.h * model_.h;
+  const double two_mu = 2.0 * model_.mu;
+  // Viscous-only layers (Lennard-Jones walls) carry the reference density.
+  auto boundary_density = [&](std::size_t w) {
+    return pressure_coupled ? boundary.density[w] : model_.rho0;
+  };
   auto pressure_factor = [&](std::size_t a, std::size_t w) {
     return fluid.pressure[a] / (fluid.density[a] * fluid.density[a]) +
            boundary.pressure[w] / (boundary.density[w] * boundary.density[w]);
   };
+  // Morris laminar viscosity between fluid particle a and boundary particle w (no-slip).
+  auto viscous_acceleration = [&](std::size_t a, std::size_t w, double r2, double factor) {
+    const double coefficient = boundary.mass[w] * two_mu * factor * r2 /
+                               (fluid.density[a] * boundary_density(w) * (r2 + eps2));
+    return Vec<Dim>(coefficient * (fluid.velocity[a] - boundary.velocity[w]));
+  };
   const std::size_t n = fluid.size();
   const std::size_t nw = boundary.size();
-  std::visit(
-      [&](const auto& k) {
+  with_periodic(box_, [&](auto periodic) {
+    constexpr bool P = decltype(periodic)::value;
+    std::visit(
+        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-        for (std::size_t a = 0; a < n; ++a) {
-          const Vec<Dim> xa = fluid.position[a];
-          Vec<Dim> acceleration = Vec<Dim>::Zero();
-          cells_.for_each_candidate(xa, [&](Index w) {
-            const Vec<Dim> r_aw = xa - boundary.position[w];
-            const double r2 = r_aw.squaredNorm();
-            if (r2 >= support2) return;
-            acceleration -=
-                (boundary.mass[w] * pressure_factor(a, w) * k.factor(std::sqrt(r2))) * r_aw;
-          });
-          fluid.acceleration[a] += acceleration;
-        }
-    // The same pairs from the boundary side (gather, no atomics): the reaction force.
+          for (std::size_t a = 0; a < n; ++a) {
+            const Vec<Dim> xa = fluid.position[a];
+            Vec<Dim> acceleration = Vec<Dim>::Zero();
+            cells_.for_each_candidate(xa, [&](Index w) {
+              const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
+              const double r2 = r_aw.squaredNorm();
+              if (r2 >= support2) return;
+              const double factor = k.factor(std::sqrt(r2));
+              if (pressure_coupled)
+                acceleration -= (boundary.mass[w] * pressure_factor(a, w) * factor) * r_aw;
+              if (viscous) acceleration += viscous_acceleration(a, w, r2, factor);
+            });
+            fluid.acceleration[a] += acceleration;
+          }
+      // The same pairs from the boundary side (gather, no atomics): the reaction force.
 #pragma omp parallel for schedule(static)
-        for (std::size_t w = 0; w < nw; ++w) {
-          const Vec<Dim> xw = boundary.position[w];
-          Vec<Dim> force = Vec<Dim>::Zero();
-          fluid_cells.for_each_candidate(xw, [&](Index a) {
-            const Vec<Dim> r_aw = fluid.position[a] - xw;
-            const double r2 = r_aw.squaredNorm();
-            if (r2 >= support2) return;
-            force += (fluid.mass[a] * boundary.mass[w] * pressure_factor(a, w) *
-                      k.factor(std::sqrt(r2))) *
-                     r_aw;
-          });
-          boundary.wall_force[w] = force;
-        }
-      },
-      kernel);
+          for (std::size_t w = 0; w < nw; ++w) {
+            const Vec<Dim> xw = boundary.position[w];
+            Vec<Dim> force = Vec<Dim>::Zero();
+            fluid_cells.for_each_candidate(xw, [&](Index a) {
+              const Vec<Dim> r_aw = pair_vector<P>(box_, fluid.position[a], xw);
+              const double r2 = r_aw.squaredNorm();
+              if (r2 >= support2) return;
+              const double factor = k.factor(std::sqrt(r2));
+              if (pressure_coupled) {
+                force += (fluid.mass[a] * boundary.mass[w] * pressure_factor(a, w) * factor) * r_aw;
+              }
+              if (viscous) force -= fluid.mass[a] * viscous_acceleration(a, w, r2, factor);
+            });
+            boundary.wall_force[w] = force;
+          }
+        },
+        kernel);
+  });
 }
 
 template class BoundaryModel<2>;

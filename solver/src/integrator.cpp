@@ -7,13 +7,17 @@ namespace sloshsph {
 
 template <int Dim>
 Integrator<Dim>::Integrator(const ModelParameters& model, const TimeStepControl& control,
-                            const BlowUpGuard<Dim>& guard)
+                            const BlowUpGuard<Dim>& guard, const PeriodicBox<Dim>& box)
     : model_(model),
+      box_(box),
       control_(control),
       guard_(guard),
       eos_{model.rho0, model.c0},
-      rates_(model),
-      boundary_(model, TaitEos{model.rho0, model.c0}) {}
+      rates_(model, box),
+      boundary_(model, TaitEos{model.rho0, model.c0}, box) {
+  fluid_cells_.set_periodic(box);
+  wall_cells_.set_periodic(box);
+}
 
 template <int Dim>
 void Integrator<Dim>::update_pressure(ParticleSet<Dim>& fluid) const {
@@ -73,6 +77,7 @@ void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
 
 template <int Dim>
 void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force) {
+  if (box_.any()) wrap_positions(state.fluid);
   update_pressure(state.fluid);
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
@@ -131,6 +136,14 @@ void Integrator<Dim>::drift(ParticleSet<Dim>& fluid, double dt) const {
     fluid.density[i] += dt * fluid.density_rate[i];
     fluid.pressure[i] = eos_.pressure(fluid.density[i]);
   }
+  if (box_.any()) wrap_positions(fluid);
+}
+
+template <int Dim>
+void Integrator<Dim>::wrap_positions(ParticleSet<Dim>& fluid) const {
+  const std::size_t n = fluid.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) fluid.position[i] = box_.wrap(fluid.position[i]);
 }
 
 template <int Dim>

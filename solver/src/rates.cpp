@@ -108,11 +108,13 @@ struct DensityCoefficients {
 
 // Any dimension, one pair at a time: the sum over a's neighbours of the pressure,
 // artificial-viscosity and laminar terms (forces.hpp has them one by one; these are the same
-// formulas with the shared factors taken once).
-template <bool Artificial, bool Laminar, int Dim, class Factor>
+// formulas with the shared factors taken once). Periodic: pair vectors are minimum images on
+// the box's periodic axes (periodic runs take these loops in 2-D too).
+template <bool Artificial, bool Laminar, int Dim, bool Periodic = false, class Factor>
 Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Neighbours& list,
                             const FluidArrays<Dim>& f, const AccelerationCoefficients& c,
-                            const Factor& kernel, Vec<Dim> acceleration) {
+                            const Factor& kernel, Vec<Dim> acceleration,
+                            const PeriodicBox<Dim>& box = PeriodicBox<Dim>{}) {
   using VecD = Vec<Dim>;
   const VecD xa = f.x[a];
   const VecD va = f.v[a];
@@ -121,7 +123,7 @@ Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Ne
   const double inverse_rho_a = f.inverse_density[a];
   for (std::uint32_t k = 0; k < list.count; ++k) {
     const Index b = list.index[k];
-    const VecD r_ab = xa - f.x[b];
+    const VecD r_ab = pair_vector<Periodic>(box, xa, f.x[b]);
     const VecD v_ab = va - f.v[b];
     const double r2 = r_ab.squaredNorm();
     const double factor = kernel(r2);  // grad_a W = factor r_ab
@@ -148,10 +150,11 @@ Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Ne
   return acceleration;
 }
 
-template <bool Diffuse, int Dim, class Factor>
+template <bool Diffuse, int Dim, bool Periodic = false, class Factor>
 double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neighbours& list,
                           const FluidArrays<Dim>& f, const DensityCoefficients& c,
-                          const Vec<Dim>& hydrostatic_gradient, const Factor& kernel) {
+                          const Vec<Dim>& hydrostatic_gradient, const Factor& kernel,
+                          const PeriodicBox<Dim>& box = PeriodicBox<Dim>{}) {
   using VecD = Vec<Dim>;
   const VecD xa = f.x[a];
   const VecD va = f.v[a];
@@ -159,7 +162,7 @@ double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neig
   double rate = 0.0;
   for (std::uint32_t k = 0; k < list.count; ++k) {
     const Index b = list.index[k];
-    const VecD r_ab = xa - f.x[b];
+    const VecD r_ab = pair_vector<Periodic>(box, xa, f.x[b]);
     const VecD v_ab = va - f.v[b];
     const double r2 = r_ab.squaredNorm();
     const double factor = kernel(r2);
@@ -324,6 +327,7 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   const std::size_t chunk_size = NeighbourList<Dim>::chunk_size;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
+  const bool periodic = box_.any();  // the one-pair-at-a-time loops, with minimum images
 
   const double* packed = nullptr;
   if constexpr (Dim == 2) packed = pack_rows<false>(fluid, packed_);
@@ -333,7 +337,16 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
 #pragma omp parallel for schedule(static)
         for (std::size_t c = 0; c < chunk_count; ++c) {
           const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
-          if constexpr (Dim == 2) {
+          if (periodic) {
+            for (std::size_t a = first; a < last; ++a) {
+              density_rate[a] = diffuse ? fluid_density_rate<true, Dim, true>(
+                                              a, neighbours_.of(a), arrays, coefficients,
+                                              hydrostatic_gradient, kernel, box_)
+                                        : fluid_density_rate<false, Dim, true>(
+                                              a, neighbours_.of(a), arrays, coefficients,
+                                              hydrostatic_gradient, kernel, box_);
+            }
+          } else if constexpr (Dim == 2) {
             if (diffuse) {
               density_rate_range<true>(first, last, neighbours_, packed, coefficients,
                                        hydrostatic_gradient, kernel, density_rate);
@@ -412,16 +425,34 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   }
   VecD* out = fluid.acceleration.data();
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
+  const bool periodic = box_.any();  // the one-pair-at-a-time loops, with minimum images
 
   std::visit(
       [&](const auto& k) {
         const auto kernel = factor_for(k);
+        auto periodic_acceleration = [&](std::size_t a) {
+          const auto list = neighbours_.of(a);
+          const VecD zero = VecD::Zero();
+          if (artificial && laminar)
+            return fluid_acceleration<true, true, Dim, true>(a, list, arrays, coefficients, kernel,
+                                                             zero, box_);
+          if (artificial)
+            return fluid_acceleration<true, false, Dim, true>(a, list, arrays, coefficients, kernel,
+                                                              zero, box_);
+          if (laminar)
+            return fluid_acceleration<false, true, Dim, true>(a, list, arrays, coefficients, kernel,
+                                                              zero, box_);
+          return fluid_acceleration<false, false, Dim, true>(a, list, arrays, coefficients, kernel,
+                                                             zero, box_);
+        };
     // The fluid pairs of each chunk first, then its walls; by chunks of the neighbour list,
     // so that each chunk's wall contacts come out in fluid order.
 #pragma omp parallel for schedule(static)
         for (std::size_t c = 0; c < chunk_count; ++c) {
           const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
-          if constexpr (Dim == 2) {
+          if (periodic) {
+            for (std::size_t a = first; a < last; ++a) out[a] = periodic_acceleration(a);
+          } else if constexpr (Dim == 2) {
             if (artificial && laminar) {
               acceleration_range<true, true>(first, last, neighbours_, packed, coefficients, kernel,
                                              out);
@@ -463,7 +494,8 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
               const VecD xa = from[a];
               const std::size_t begin = candidates.size();
               wall_cells.for_each_candidate(xa, [&](Index w) {
-                if ((xa - xw[w]).squaredNorm() < wall_reach2) candidates.push_back(w);
+                const VecD r_aw = periodic ? box_.displacement(xa, xw[w]) : VecD(xa - xw[w]);
+                if (r_aw.squaredNorm() < wall_reach2) candidates.push_back(w);
               });
               std::sort(candidates.begin() + static_cast<std::ptrdiff_t>(begin), candidates.end());
               wall_candidate_end_[a] = static_cast<std::uint32_t>(candidates.size());
@@ -478,7 +510,7 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
             const double m_a = arrays.m[a];
             for (const std::uint32_t end = wall_candidate_end_[a]; k < end; ++k) {
               const Index w = candidates[k];
-              const VecD r_aw = xa - xw[w];
+              const VecD r_aw = periodic ? box_.displacement(xa, xw[w]) : VecD(xa - xw[w]);
               const double r2 = r_aw.squaredNorm();
               if (r2 >= wall_r0_2 || r2 <= 0.0) continue;
               const VecD push = wall.acceleration(r_aw, r2);

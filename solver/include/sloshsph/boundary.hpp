@@ -2,38 +2,49 @@
 // The second wall model: dummy boundary particles (Adami, Hu & Adams 2012) in layers outside
 // the tank outline. Each step their pressure is extrapolated from the fluid (a Shepard sum
 // plus the hydrostatic part of the body force), and they enter the fluid's continuity and
-// pressure sums like fluid neighbours. Free-slip: they take no part in the viscous terms.
-// Their pressure field is smooth, so skin pressures come out less noisy than from the
-// Lennard-Jones force.
+// pressure sums like fluid neighbours. Free-slip by default: they take no part in the viscous
+// terms. With model.no_slip they take the velocity -v~ (the wall at rest minus the Shepard
+// average of the fluid velocity) and enter the laminar viscous term; with Lennard-Jones walls
+// and no-slip they do only that (viscous layers behind the LJ lines: no pressure, no
+// continuity). Their pressure field is smooth, so skin pressures come out less noisy than
+// from the Lennard-Jones force.
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/model.hpp"
 #include "sloshsph/particles.hpp"
+#include "sloshsph/periodic.hpp"
 
 namespace sloshsph {
 
 template <int Dim>
 class BoundaryModel {
  public:
-  BoundaryModel(const ModelParameters& model, const TaitEos& eos) : model_(model), eos_(eos) {}
+  BoundaryModel(const ModelParameters& model, const TaitEos& eos, const PeriodicBox<Dim>& box = {})
+      : model_(model), eos_(eos), box_(box) {}
 
   // The boundary never moves: its grid is built once.
   void index(const ParticleSet<Dim>& boundary);
   bool empty() const { return empty_; }
 
-  // Boundary pressure and density from the fluid around each boundary particle.
+  // Boundary pressure and density (and, no-slip, velocity) from the fluid around each
+  // boundary particle.
   void extrapolate(ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
                    const CellList<Dim>& fluid_cells, const Vec<Dim>& body_force) const;
   // Adds the boundary's share of each fluid particle's continuity sum.
   void add_density_rate(ParticleSet<Dim>& fluid, const ParticleSet<Dim>& boundary) const;
-  // Adds the boundary's pressure force to each fluid particle, and stores the reaction on
-  // every boundary particle in boundary.wall_force.
+  // Adds the boundary's pressure (and, no-slip, viscous) force to each fluid particle, and
+  // stores the reaction on every boundary particle in boundary.wall_force.
   void add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
                         const CellList<Dim>& fluid_cells) const;
 
  private:
+  // Adami pressure coupling (walls.model = adami); otherwise the layers are viscous only.
+  bool pressure_coupled() const { return model_.wall_model == WallModel::adami; }
+  bool viscous() const { return model_.no_slip && model_.mu > 0.0; }
+
   ModelParameters model_;
   TaitEos eos_;
+  PeriodicBox<Dim> box_;
   CellList<Dim> cells_;
   bool empty_ = true;
 };

@@ -8,6 +8,7 @@
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/guard.hpp"
+#include "sloshsph/periodic.hpp"
 #include "sloshsph/rates.hpp"
 #include "sloshsph/state.hpp"
 
@@ -31,8 +32,9 @@ class Integrator {
   // Half-support fluid cells: fewer neighbour candidates per particle than support-sized ones.
   static constexpr int fluid_cells_per_support = 2;
 
+  // box: periodic axes (none by default); positions are wrapped into it after every drift.
   Integrator(const ModelParameters& model, const TimeStepControl& control,
-             const BlowUpGuard<Dim>& guard);
+             const BlowUpGuard<Dim>& guard, const PeriodicBox<Dim>& box = {});
 
   // Builds the neighbour grids, sets pressures and evaluates the rates at the current state.
   // Call it again after changing the state other than through step() (the neighbour list the
@@ -58,6 +60,9 @@ class Integrator {
   // x += dt v, rho += dt drho/dt, then P = P(rho).
   void drift(ParticleSet<Dim>& fluid, double dt) const;
   void update_pressure(ParticleSet<Dim>& fluid) const;
+  // Positions on the periodic axes back into the box (drift calls it when there are any).
+  void wrap_positions(ParticleSet<Dim>& fluid) const;
+  const PeriodicBox<Dim>& periodic_box() const { return box_; }
   // Cell lists, the periodic reorder of the fluid by cell, the neighbour candidates and the
   // fluid neighbour list, all built anew.
   void rebuild_neighbours(SimulationState<Dim>& state);
@@ -72,6 +77,7 @@ class Integrator {
   bool reorder_step(const SimulationState<Dim>& state) const;
 
   ModelParameters model_;
+  PeriodicBox<Dim> box_;
   TimeStepControl control_;
   BlowUpGuard<Dim> guard_;
   TaitEos eos_;

@@ -22,6 +22,11 @@ struct ModelParameters {
   WallModel wall_model = WallModel::lennard_jones;
   double wall_strength = 1.0;  // Lennard-Jones D (m^2/s^2)
   double wall_r0 = 0.005;      // Lennard-Jones cut-off distance
+  // No-slip walls: dummy particles outside the outline take the velocity 2 v_wall - v~
+  // (Adami et al. 2012, v~ the Shepard average of the fluid around them, walls at rest) and
+  // enter the laminar viscous term. With Lennard-Jones walls the dummy particles serve the
+  // viscous term only (the LJ lines keep the normal force); false: free-slip walls.
+  bool no_slip = false;
   double support() const { return 2.0 * h; }
 };
 

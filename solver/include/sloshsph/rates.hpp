@@ -15,13 +15,17 @@
 #include "sloshsph/model.hpp"
 #include "sloshsph/neighbour_list.hpp"
 #include "sloshsph/particles.hpp"
+#include "sloshsph/periodic.hpp"
 
 namespace sloshsph {
 
 template <int Dim>
 class RateEvaluator {
  public:
-  explicit RateEvaluator(const ModelParameters& model) : model_(model) {}
+  // box: periodic axes (none by default); periodic runs take the scalar pair loops with the
+  // minimum image, all others the unchanged (SIMD) loops.
+  explicit RateEvaluator(const ModelParameters& model, const PeriodicBox<Dim>& box = {})
+      : model_(model), box_(box) {}
 
   // Finds the candidates within model.support() + skin on fluid's current positions, then lists
   // the pairs within the support (refresh_neighbours). fluid_cells must be built on those
@@ -65,6 +69,7 @@ class RateEvaluator {
   };
 
   ModelParameters model_;
+  PeriodicBox<Dim> box_;
   NeighbourList<Dim> neighbours_;
   double skin_ = 0.0;  // of the last candidate build
   // 2-D: one 64-byte row per fluid particle (x, v, m, rho, P / rho^2, 1 / rho), so that the
