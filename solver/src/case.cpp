@@ -110,9 +110,15 @@ PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
 }
 
 TankGeometry parse_geometry(ConfigNode node, std::string& type) {
-  type = node.choice("type", "box", {"box", "wing_tank"});
+  type = node.choice("type", "box", {"box", "wing_tank", "channel"});
   TankGeometry g;
-  if (type == "box") {
+  if (type == "channel") {
+    ChannelSpec spec;
+    spec.length = node.required_number("length", Range::positive());
+    spec.height = node.required_number("height", Range::positive());
+    g = make_channel(spec);
+    node.derived("periodic_axis", "x");
+  } else if (type == "box") {
     BoxTankSpec spec;
     spec.width = node.required_number("width", Range::positive());
     spec.height = node.required_number("height", Range::positive());
@@ -141,7 +147,35 @@ TankGeometry parse_geometry(ConfigNode node, std::string& type) {
   return g;
 }
 
+// A periodic channel's fluid lattice and wall lines must continue across the seam: the period
+// holds a whole number of spacings, and enough of them that each particle meets every other
+// at most once (the minimum image is unique: period >= twice the support).
+void check_channel_resolution(const CaseSpec& spec) {
+  Point2 lower, upper;
+  spec.geometry.bounds(lower, upper);
+  const double length = upper.x() - lower.x();
+  const double columns = length / spec.model.dx;
+  if (std::abs(columns - std::round(columns)) > 1e-6 * columns) {
+    throw ConfigError("/geometry/length",
+                      "a periodic channel's length must be a multiple of "
+                      "resolution.dx (length / dx = " +
+                          std::to_string(columns) + ")");
+  }
+  if (length < 2.0 * 1.5 * spec.model.support()) {  // support plus the largest skin (h)
+    throw ConfigError("/geometry/length",
+                      "a periodic channel must be at least three supports (6 h = " +
+                          std::to_string(6.0 * spec.model.h) + " m) long");
+  }
+}
+
 }  // namespace
+
+PeriodicBox<2> periodic_box(const CaseSpec& spec) {
+  if (!spec.geometry.periodic_x) return {};
+  Point2 lower, upper;
+  spec.geometry.bounds(lower, upper);
+  return PeriodicBox<2>::along(0, lower.x(), upper.x() - lower.x());
+}
 
 CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
                     const OutputSectionHook& output_hook) {
@@ -179,6 +213,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   spec.model.kernel = kernel == "cubic_spline" ? KernelType::cubic_spline : KernelType::wendland_c2;
   resolution.derived("h", spec.model.h);
   resolution.finish();
+  if (spec.geometry.periodic_x) check_channel_resolution(spec);
 
   const Point2 up =
       spec.gravity > 0.0 ? Point2(-spec.gravity_vector / spec.gravity) : Point2(0.0, 1.0);
@@ -286,6 +321,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.model.wall_r0 = walls.number("r0_over_dx", 0.5, Range::closed(0.05, 2.0)) * spec.model.dx;
     // Monaghan (1994): D of the order of the largest squared speed; 5 g H for a dam break.
     const double strength_factor = walls.number("strength_factor", 5.0, Range::positive());
+    // Free-slip (the tank's skins) unless asked; a Poiseuille channel needs no-slip plates.
+    spec.model.no_slip = walls.boolean("no_slip", false);
     spec.model.wall_strength =
         strength_factor * peak_body_force * std::max(spec.fluid_height, spec.model.dx);
     walls.derived("spacing", spec.wall_spacing);

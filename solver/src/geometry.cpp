@@ -58,9 +58,20 @@ bool TankGeometry::inside(const Point2& p) const {
   return in;
 }
 
+bool TankGeometry::is_wall_edge(std::size_t e) const {
+  if (!periodic_x) return true;
+  const Point2& a = outline[e];
+  const Point2& b = outline[(e + 1) % outline.size()];
+  Point2 lower, upper;
+  bounds(lower, upper);
+  // A vertical edge at either end of the period.
+  return !(a.x() == b.x() && (a.x() == lower.x() || a.x() == upper.x()));
+}
+
 double TankGeometry::distance_to_walls(const Point2& p) const {
   double d = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0, n = outline.size(); i < n; ++i) {
+    if (!is_wall_edge(i)) continue;
     d = std::min(d, segment_distance(p, outline[i], outline[(i + 1) % n]));
   }
   for (const auto& rib : ribs) {
@@ -106,6 +117,12 @@ TankGeometry make_box_tank(const BoxTankSpec& spec) {
                Point2(0, spec.height)};
   g.stations = {0.0, spec.width};
   g.compartment_names = numbered_names(1);
+  return g;
+}
+
+TankGeometry make_channel(const ChannelSpec& spec) {
+  TankGeometry g = make_box_tank({spec.length, spec.height});
+  g.periodic_x = true;
   return g;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace sloshsph {
@@ -55,6 +56,13 @@ BlowUpGuard<2> make_guard(const CaseSpec& spec) {
   spec.geometry.bounds(lower, upper);
   guard.domain_lower = lower - Point2::Constant(spec.domain_margin);
   guard.domain_upper = upper + Point2::Constant(spec.domain_margin);
+  // Along a periodic axis the fluid is wrapped, never lost: no bound there.
+  const PeriodicBox<2> box = periodic_box(spec);
+  for (int d = 0; d < 2; ++d) {
+    if (!box.is_periodic(d)) continue;
+    guard.domain_lower[d] = -std::numeric_limits<double>::infinity();
+    guard.domain_upper[d] = std::numeric_limits<double>::infinity();
+  }
   return guard;
 }
 
@@ -76,7 +84,7 @@ TankRun::TankRun(const CaseSpec& spec)
     : spec_(spec),
       segments_(skin_segments(spec.geometry)),
       scene_(describe_scene(spec)),
-      integrator_(phase_model(spec, 0), spec.time, make_guard(spec)) {
+      integrator_(phase_model(spec, 0), spec.time, make_guard(spec), periodic_box(spec)) {
   if (spec_.model.wall_model == WallModel::adami) {
     // Enough layers that a fluid particle at the wall sees a full kernel support.
     place_boundary_particles(spec_.geometry, spec_.model.dx,
@@ -86,6 +94,15 @@ TankRun::TankRun(const CaseSpec& spec)
                 /*include_outline=*/false);
   } else {
     place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
+    if (spec_.model.no_slip) {
+      // No-slip behind Lennard-Jones lines: dummy layers for the viscous term only. The skins
+      // are measured on the LJ lines, so the layers get no segment and add no skin length.
+      std::vector<SkinSegment> unused = skin_segments(spec_.geometry);
+      place_boundary_particles(spec_.geometry, spec_.model.dx,
+                               spec_.model.support() + 0.5 * spec_.model.dx, spec_.model.rho0,
+                               state_.boundary, unused);
+      std::fill(state_.boundary.segment.begin(), state_.boundary.segment.end(), -1);
+    }
   }
   const Point2 up =
       spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
@@ -96,7 +113,7 @@ TankRun::TankRun(const CaseSpec& spec)
 void TankRun::use_phase_sound_speed() {
   const ModelParameters model = phase_model(spec_, phase_index_);
   if (integrator_.eos().c0 != model.c0)
-    integrator_ = Integrator<2>(model, spec_.time, make_guard(spec_));
+    integrator_ = Integrator<2>(model, spec_.time, make_guard(spec_), periodic_box(spec_));
   if (state_.sound_speed == model.c0) return;
   // Same pressures under the new equation of state: the densities move, the forces do not, so
   // the change of c0 launches no pressure wave.

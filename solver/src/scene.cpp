@@ -42,7 +42,10 @@ void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& w
                  std::vector<SkinSegment>& segments, bool include_outline) {
   const Polyline2& outline = include_outline ? geometry.outline : Polyline2{};
   const double orientation = polygon_area(outline) >= 0.0 ? 1.0 : -1.0;
+  Point2 corner_low, corner_high;
+  geometry.bounds(corner_low, corner_high);
   for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
+    if (!geometry.is_wall_edge(e)) continue;  // a periodic end
     const Point2 a = outline[e];
     const Point2 b = outline[(e + 1) % n];
     const Point2 along = b - a;
@@ -54,7 +57,9 @@ void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& w
     const int pieces = std::max(1, static_cast<int>(std::ceil(length / spacing - 1e-9)));
     const double share = length / pieces;
     for (int j = 0; j < pieces; ++j) {
-      const Point2 x = a + (static_cast<double>(j) / pieces) * along;
+      Point2 x = a + (static_cast<double>(j) / pieces) * along;
+      // The period's upper end is its lower end: the wall line continues across the seam.
+      if (geometry.periodic_x && x.x() >= corner_high.x()) x.x() = corner_low.x();
       int segment = -1;
       if (is_skin) {
         const int c = geometry.compartment_of(x);
@@ -90,14 +95,17 @@ void place_boundary_particles(const TankGeometry& geometry, double dx, double th
   const long margin = static_cast<long>(std::ceil(thickness / dx)) + 1;
   const long nx = static_cast<long>(std::ceil((upper.x() - lower.x()) / dx));
   const long ny = static_cast<long>(std::ceil((upper.y() - lower.y()) / dx));
+  // Along a periodic x the layers span the period once: the lattice continues across the seam.
+  const long margin_x = geometry.periodic_x ? 0 : margin;
   for (long j = -margin; j < ny + margin; ++j) {
-    for (long i = -margin; i < nx + margin; ++i) {
+    for (long i = -margin_x; i < nx + margin_x; ++i) {
       const Point2 p(lower.x() + (i + 0.5) * dx, lower.y() + (j + 0.5) * dx);
       if (geometry.inside(p)) continue;
       // Nearest outline edge: its distance decides membership, its normal the orientation.
       double nearest = std::numeric_limits<double>::infinity();
       std::size_t edge = 0;
       for (std::size_t e = 0, n = outline.size(); e < n; ++e) {
+        if (!geometry.is_wall_edge(e)) continue;
         const double d = segment_distance(p, outline[e], outline[(e + 1) % n]);
         if (d < nearest) nearest = d, edge = e;
       }

@@ -80,6 +80,56 @@ double sloshing_period_reference(double gravity, double length, double depth) {
   return 2.0 * std::numbers::pi / std::sqrt(gravity * k * std::tanh(k * depth));
 }
 
+double poiseuille_velocity(double y, double t, double force, double nu, double d) {
+  const double pi = std::numbers::pi;
+  double u = force / (2.0 * nu) * y * (d - y);
+  const double amplitude = 4.0 * force * d * d / (nu * pi * pi * pi);
+  for (int n = 0; n < 100000; ++n) {
+    const double k = 2.0 * n + 1.0;
+    const double term = amplitude / (k * k * k) * std::sin(k * pi * y / d) *
+                        std::exp(-k * k * pi * pi * nu * t / (d * d));
+    u -= term;
+    // The bound on the rest of the series (terms fall at least as 1/k^3) is below round-off.
+    if (amplitude / (k * k * k) * std::exp(-k * k * pi * pi * nu * t / (d * d)) <
+        1e-16 * std::abs(u) + 1e-300)
+      break;
+  }
+  return u;
+}
+
+std::vector<PoiseuilleBin> poiseuille_profile(const ParticleSet<2>& fluid, double y0, double d,
+                                              int bins, double t, double force, double nu) {
+  std::vector<PoiseuilleBin> out(static_cast<std::size_t>(std::max(bins, 1)));
+  for (std::size_t i = 0; i < fluid.size(); ++i) {
+    const double y = fluid.position[i].y() - y0;
+    const long b = static_cast<long>(std::floor(y / d * static_cast<double>(out.size())));
+    if (b < 0 || b >= static_cast<long>(out.size())) continue;
+    PoiseuilleBin& bin = out[static_cast<std::size_t>(b)];
+    bin.y += y;
+    bin.velocity += fluid.velocity[i].x();
+    bin.reference += poiseuille_velocity(y, t, force, nu, d);
+    ++bin.count;
+  }
+  for (auto& bin : out) {
+    if (bin.count == 0) continue;
+    const double n = static_cast<double>(bin.count);
+    bin.y = bin.y / n + y0;
+    bin.velocity /= n;
+    bin.reference /= n;
+  }
+  return out;
+}
+
+double poiseuille_error(const std::vector<PoiseuilleBin>& bins) {
+  double error2 = 0.0, reference2 = 0.0;
+  for (const auto& bin : bins) {
+    if (bin.count == 0) continue;
+    error2 += (bin.velocity - bin.reference) * (bin.velocity - bin.reference);
+    reference2 += bin.reference * bin.reference;
+  }
+  return reference2 > 0.0 ? std::sqrt(error2 / reference2) : kNaN;
+}
+
 std::size_t particles_outside(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
   std::size_t lost = 0;
   for (const auto& p : fluid.position) lost += geometry.inside(p) ? 0 : 1;
@@ -156,6 +206,31 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     }
     out.error = scale > 0.0 ? worst / scale : kNaN;
     out.detail = format("largest |y_c - (y0 - g t^2 / 2)| / (g t_end^2 / 2), drop %.3f m", scale);
+  } else if (metric == "poiseuille") {
+    // From rest under the last phase's body force along x for the whole run (the phases'
+    // durations added up: the phase clock restarts at each phase).
+    double t = 0.0;
+    for (const auto& phase : spec.phases) t += phase.duration;
+    const PhaseSpec& last = spec.phases.back();
+    const double force = phase_body_force(spec, last).at(last.duration).x();
+    const double nu = spec.model.mu / rho0;
+    const double d = upper.y() - lower.y();
+    // One bin per lattice row.
+    const int bins = std::max(1, static_cast<int>(std::lround(d / spec.model.dx)));
+    const auto profile = poiseuille_profile(fluid, lower.y(), d, bins, t, force, nu);
+    out.error = nu > 0.0 ? poiseuille_error(profile) : kNaN;
+    std::ofstream csv(directory / "poiseuille.csv");
+    csv << "y,particles,u,u_reference\n";
+    csv.precision(10);
+    for (const auto& b : profile) {
+      if (b.count > 0)
+        csv << b.y << ',' << b.count << ',' << b.velocity << ',' << b.reference << '\n';
+    }
+    const double centre = poiseuille_velocity(0.5 * d, t, force, nu, d);
+    out.detail = format(
+        "relative L2 of u_x in rows across the plates against the start-up series "
+        "(Morris et al. 1997) at t = %.3f s; u_centre = %.4g m/s, Re = %.3g",
+        t, centre, centre * d / nu);
   } else {
     out.error = run.state().max_compression;
     out.detail = "largest |rho / rho0 - 1|";

@@ -12,6 +12,7 @@
 #include "sloshsph/geometry.hpp"
 #include "sloshsph/integrator.hpp"
 #include "sloshsph/model.hpp"
+#include "sloshsph/periodic.hpp"
 #include "sloshsph/scene.hpp"
 
 namespace sloshsph {
@@ -80,6 +81,9 @@ struct CaseSpec {
 // Hook for sections other libraries own (viz's output.frames etc.), called on the "output"
 // node before unknown keys are rejected.
 using OutputSectionHook = std::function<void(ConfigNode& output)>;
+
+// The case's periodic axes: x for a channel, none otherwise.
+PeriodicBox<2> periodic_box(const CaseSpec& spec);
 
 // Validates and resolves; throws ConfigError naming the JSON path of the first problem.
 // case_dir resolves relative file names (acceleration tables).

@@ -15,6 +15,12 @@ struct TankGeometry {
   std::vector<Polyline2> ribs;   // internal wall pieces, open polylines
   std::vector<double> stations;  // compartment c spans stations[c] <= x < stations[c + 1]
   std::vector<std::string> compartment_names;
+  // Open and periodic along x (a channel): the outline's edges at its lowest and highest x are
+  // the period's ends, not walls.
+  bool periodic_x = false;
+
+  // Whether outline edge e (from vertex e to e + 1) is a wall (false for a periodic end).
+  bool is_wall_edge(std::size_t e) const;
 
   std::size_t compartment_count() const { return stations.empty() ? 0 : stations.size() - 1; }
   double area() const;
@@ -28,6 +34,14 @@ struct TankGeometry {
   Polyline2 compartment_outline(std::size_t c) const;
   void bounds(Point2& lower, Point2& upper) const;
 };
+
+// A channel between two plates, y = 0 and y = height, open and periodic along x with period
+// [0, length): Poiseuille flow.
+struct ChannelSpec {
+  double length = 1.0;
+  double height = 1.0;
+};
+TankGeometry make_channel(const ChannelSpec& spec);
 
 struct BoxTankSpec {
   double width = 1.0;

@@ -17,8 +17,8 @@ struct ValidationOutcome {
   double energy_change = 0.0;      // change of kinetic + potential energy over the run (J)
 };
 
-// metric: hydrostatic_profile | full_compartment | sloshing_period | free_fall | still_water |
-// stability (stress cases: error is the largest compression).
+// metric: hydrostatic_profile | full_compartment | sloshing_period | free_fall | poiseuille |
+// still_water | stability (stress cases: error is the largest compression).
 ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
                                       const TankRun& run, const std::filesystem::path& directory);
 
@@ -28,6 +28,27 @@ double oscillation_period(const std::vector<double>& t, const std::vector<double
 
 // Lowest sloshing mode of a rectangular tank: omega^2 = g k tanh(k h), k = pi / L.
 double sloshing_period_reference(double gravity, double length, double depth);
+
+// Start-up Poiseuille flow between no-slip plates y = 0 and y = d, from rest under a body force
+// F along the plates (Morris, Fox & Zhu 1997):
+//   u(y, t) = F / (2 nu) y (d - y)
+//             - sum_n 4 F d^2 / (nu pi^3 (2n+1)^3) sin((2n+1) pi y / d) exp(-(2n+1)^2 pi^2 nu t /
+//             d^2)
+// The series is summed until its terms no longer change the sum.
+double poiseuille_velocity(double y, double t, double force, double nu, double d);
+
+struct PoiseuilleBin {
+  double y = 0.0;          // mean height of the bin's particles
+  double velocity = 0.0;   // mean SPH velocity along the plates
+  double reference = 0.0;  // mean of the analytic velocity at the particles' heights
+  std::size_t count = 0;
+};
+// Fluid binned across the channel [y0, y0 + d] (bins of equal height), each bin's mean velocity
+// along x against the analytic start-up profile at time t.
+std::vector<PoiseuilleBin> poiseuille_profile(const ParticleSet<2>& fluid, double y0, double d,
+                                              int bins, double t, double force, double nu);
+// Relative L2 error of the binned velocities: sqrt(sum (u - u_ref)^2 / sum u_ref^2).
+double poiseuille_error(const std::vector<PoiseuilleBin>& bins);
 
 std::size_t particles_outside(const TankGeometry& geometry, const ParticleSet<2>& fluid);
 
