@@ -12,6 +12,7 @@ add_executable(solver_tests
   test_optimised_rates.cpp
   test_checkpoint.cpp
   test_verlet_list.cpp
+  test_periodic.cpp
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
 target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
