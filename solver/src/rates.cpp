@@ -388,7 +388,8 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   const double* packed = nullptr;
   if constexpr (Dim == 2) {
     packed = pack_rows<true>(fluid, packed_);
-  } else {
+  }
+  if (Dim != 2 || box_.any()) {  // the one-pair-at-a-time loops (3-D, periodic) read these
     pressure_over_rho2_.resize(n);
     inverse_density_.resize(n);
     const double* p = fluid.pressure.data();
