@@ -10,62 +10,19 @@
 #include "sloshsph/eos.hpp"
 #include "sloshsph/forces.hpp"
 #include "sloshsph/integrator.hpp"
+#include "test_blocks.hpp"
 
 namespace sloshsph {
 namespace {
 
-ModelParameters block_model(KernelType kernel, bool diffusion) {
-  ModelParameters m;
-  m.kernel = kernel;
-  m.dx = 0.01;
-  m.h = 0.013;
-  m.rho0 = 1000.0;
-  m.c0 = 20.0;
-  m.alpha = 0.05;
-  m.mu = 1e-3;
-  m.density_diffusion = diffusion;
-  m.wall_strength = 2.0;
-  m.wall_r0 = 0.005;
-  return m;
-}
+using testing::block_model;
 
-// A jittered block of fluid with random velocities and densities in a box of wall particles,
-// close enough that the particles next to the walls feel them.
+// A jittered block of fluid in a box of wall particles, close enough that the particles next
+// to the walls feel them.
 SimulationState<2> block_with_walls(unsigned seed, const ModelParameters& model) {
-  std::mt19937 random(seed);
-  std::uniform_real_distribution<double> jitter(-0.2, 0.2), speed(-0.5, 0.5),
-      density(995.0, 1010.0);
   const int nx = 24, ny = 16;
-  SimulationState<2> s;
-  s.fluid.resize(static_cast<std::size_t>(nx * ny));
-  const TaitEos eos{model.rho0, model.c0};
-  for (int i = 0; i < nx; ++i) {
-    for (int j = 0; j < ny; ++j) {
-      const std::size_t k = static_cast<std::size_t>(i * ny + j);
-      s.fluid.position[k] =
-          Vec<2>((i + 0.4 + jitter(random)) * model.dx, (j + 0.4 + jitter(random)) * model.dx);
-      s.fluid.velocity[k] = Vec<2>(speed(random), speed(random));
-      s.fluid.density[k] = density(random);
-      s.fluid.pressure[k] = eos.pressure(s.fluid.density[k]);
-      s.fluid.mass[k] = 0.1 * (1.0 + 0.1 * jitter(random));
-      s.fluid.id[k] = static_cast<std::int64_t>(k);
-    }
-  }
-  std::vector<Vec<2>> walls;
-  const double spacing = 0.25 * model.dx, width = nx * model.dx, height = ny * model.dx;
-  for (double x = 0.0; x <= width; x += spacing) {
-    walls.emplace_back(x, 0.0);
-    walls.emplace_back(x, height);
-  }
-  for (double y = spacing; y < height; y += spacing) {
-    walls.emplace_back(0.0, y);
-    walls.emplace_back(width, y);
-  }
-  s.walls.resize(walls.size());
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    s.walls.position[w] = walls[w];
-    s.walls.kind[w] = ParticleKind::wall;
-  }
+  SimulationState<2> s = testing::jittered_block(seed, model, nx, ny, 0.4);
+  testing::add_wall_box(s, model, nx, ny);
   return s;
 }
 

@@ -15,6 +15,7 @@
 #include "sloshsph/periodic.hpp"
 #include "sloshsph/rates.hpp"
 #include "sloshsph/validation.hpp"
+#include "test_blocks.hpp"
 #include "test_support.hpp"
 
 namespace sloshsph {
@@ -205,42 +206,13 @@ TEST(PeriodicNeighbourList, EqualsBruteForceAndFollowsMovesAcrossTheSeam) {
 }
 
 ModelParameters periodic_model() {
-  ModelParameters m;
-  m.kernel = KernelType::cubic_spline;
-  m.dx = 0.01;
-  m.h = 0.013;
-  m.rho0 = 1000.0;
-  m.c0 = 20.0;
-  m.alpha = 0.05;
-  m.mu = 1e-3;
-  m.density_diffusion = true;
-  m.wall_strength = 2.0;
-  m.wall_r0 = 0.005;
-  return m;
+  return testing::block_model(KernelType::cubic_spline, /*density_diffusion=*/true);
 }
 
 // A jittered lattice filling a box periodic along x and y, random velocities and densities.
 SimulationState<2> periodic_block(unsigned seed, const ModelParameters& model, int nx, int ny,
                                   double speed_amplitude = 0.5) {
-  std::mt19937 random(seed);
-  std::uniform_real_distribution<double> jitter(-0.2, 0.2),
-      speed(-speed_amplitude, speed_amplitude), density(995.0, 1010.0);
-  SimulationState<2> s;
-  s.fluid.resize(static_cast<std::size_t>(nx * ny));
-  const TaitEos eos{model.rho0, model.c0};
-  for (int i = 0; i < nx; ++i) {
-    for (int j = 0; j < ny; ++j) {
-      const std::size_t k = static_cast<std::size_t>(i * ny + j);
-      s.fluid.position[k] =
-          Vec<2>((i + 0.5 + jitter(random)) * model.dx, (j + 0.5 + jitter(random)) * model.dx);
-      s.fluid.velocity[k] = Vec<2>(speed(random), speed(random));
-      s.fluid.density[k] = density(random);
-      s.fluid.pressure[k] = eos.pressure(s.fluid.density[k]);
-      s.fluid.mass[k] = 0.1 * (1.0 + 0.1 * jitter(random));
-      s.fluid.id[k] = static_cast<std::int64_t>(k);
-    }
-  }
-  return s;
+  return testing::jittered_block(seed, model, nx, ny, 0.5, speed_amplitude);
 }
 
 PeriodicBox<2> doubly_periodic(const ModelParameters& model, int nx, int ny) {
