@@ -74,6 +74,16 @@ void print_summary(const TankRun& run, const Json& summary) {
   std::printf(
       "  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
       mach > 0.1 ? "  (over 0.1 c0: raise the phase's sound_speed.expected_max_speed)" : "");
+  for (const auto& phase : summary["phases"]) {
+    if (!phase.contains("wall_seconds")) continue;  // continued from an older checkpoint
+    std::printf(
+        "  phase %-18s %.3f s simulated at c0 %.0f m/s: %lld steps, %.1f s wall = %.1f s "
+        "per simulated second\n",
+        phase["name"].get<std::string>().c_str(), phase["simulated_seconds"].get<double>(),
+        phase["c0"].get<double>(), phase["steps"].get<long long>(),
+        phase["wall_seconds"].get<double>(),
+        phase["wall_seconds_per_simulated_second"].get<double>());
+  }
   for (const auto& report : run.phase_reports()) {
     if (report.fill_fractions.size() < 2) continue;
     std::printf("  fill fractions at end of %s:", report.name.c_str());

@@ -40,6 +40,11 @@ add_test(NAME validate_quick
 # Known physics failure, kept as a test: Lennard-Jones walls with delta-SPH density diffusion
 # miss the full-compartment pressure balance by about 13 % (the bound is 5 %; without
 # diffusion, or with Adami walls, it holds). WILL_FAIL turns this red once the physics is fixed.
+# Diagnosis so far (dx = 20 mm): with diffusion the settled fluid stands 4.2 mm clear of the
+# upper skin's Lennard-Jones range (0.6 mm without), so the gust makes the column hammer
+# between the skins (period 4 H / c0 = 60 ms in the skin pressures). The error follows that
+# gap (delta 0.01: 1.3 mm, 3 %); a renormalised-gradient correction (Antuono et al. 2010)
+# left a 3 mm gap and an 11 % error, so the cut kernel's diffusion is not the cause.
 add_test(NAME validate_quick_known_failure_lj_density_diffusion
   COMMAND sloshsph validate --quick --suite validation --only full_compartment_dd
           --out ${CMAKE_CURRENT_BINARY_DIR}/validate_known_failure)

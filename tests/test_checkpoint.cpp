@@ -95,6 +95,18 @@ TEST(Checkpoint, DamBreakContinuedFromACheckpointIsBitIdentical) {
   }
 }
 
+Json deterministic_phase_reports(Json summary) {
+  Json phases = summary["phases"];
+  for (auto& phase : phases) {
+    EXPECT_TRUE(phase.contains("steps")) << phase.dump();
+    for (const char* key :
+         {"wall_seconds", "wall_seconds_per_simulated_second", "particle_steps_per_second"}) {
+      phase.erase(key);
+    }
+  }
+  return phases;
+}
+
 TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
   const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
   const auto straight_dir = scratch_dir("ckpt_wing_straight");
@@ -127,7 +139,14 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
     ASSERT_TRUE(second.run());
     expect_identical_states(straight, second.state());
     EXPECT_EQ(straight_summary["peak_skin_pressure"], second.summary()["peak_skin_pressure"]);
-    EXPECT_EQ(straight_summary["phases"], second.summary()["phases"]);
+    // Everything but the wall-clock figures, which differ from run to run; the steps of each
+    // phase add up across the interruption.
+    EXPECT_EQ(deterministic_phase_reports(straight_summary),
+              deterministic_phase_reports(second.summary()));
+    for (const auto& phase : second.summary()["phases"]) {
+      EXPECT_GT(phase["wall_seconds"].get<double>(), 0.0) << phase["name"];
+      EXPECT_GT(phase["wall_seconds_per_simulated_second"].get<double>(), 0.0) << phase["name"];
+    }
   }
   EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(split_dir / "pressures.csv"));
   EXPECT_EQ(file_text(straight_dir / "cog.csv"), file_text(split_dir / "cog.csv"));

@@ -46,6 +46,20 @@ TEST(WingTankRun, ReducedTankSurvivesTheGustWithFinitePressuresAndMass) {
   ASSERT_EQ(summary["phases"].size(), 2u);
   EXPECT_EQ(summary["phases"][0]["fill_fraction_at_end"].size(), 10u);
   EXPECT_TRUE(summary.contains("peak_skin_pressure"));
+  // Each phase's share of the run: its steps add up to the run's, its wall time to at most
+  // the run's, and its cost per simulated second is wall time over duration.
+  long long steps = 0;
+  double wall = 0.0;
+  for (const auto& phase : summary["phases"]) {
+    steps += phase["steps"].get<long long>();
+    wall += phase["wall_seconds"].get<double>();
+    EXPECT_GT(phase["wall_seconds"].get<double>(), 0.0);
+    EXPECT_DOUBLE_EQ(
+        phase["wall_seconds_per_simulated_second"].get<double>(),
+        phase["wall_seconds"].get<double>() / phase["simulated_seconds"].get<double>());
+  }
+  EXPECT_EQ(steps, summary["steps"].get<long long>());
+  EXPECT_LE(wall, summary["wall_seconds"].get<double>());
 }
 
 // The gust runs at a higher c0 than the settle. At the change the densities are re-expressed

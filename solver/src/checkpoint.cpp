@@ -452,7 +452,10 @@ void add_scalars_to_checksum(const RunSnapshot& s, ContentChecksum& sum) {
 Json reports_json(const std::vector<PhaseReport>& reports) {
   Json out = Json::array();
   for (const auto& r : reports)
-    out.push_back({{"name", r.name}, {"fill_fractions", r.fill_fractions}});
+    out.push_back({{"name", r.name},
+                   {"fill_fractions", r.fill_fractions},
+                   {"wall_seconds_at_end", r.wall_seconds_at_end},
+                   {"steps_at_end", r.steps_at_end}});
   return out;
 }
 
@@ -647,8 +650,11 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
   sum.add_text(analyzers_text);
   try {
     for (const auto& report : Json::parse(reports_text)) {
+      // Checkpoints written before the run-time fields existed lack them.
       s.reports.push_back({report.at("name").get<std::string>(),
-                           report.at("fill_fractions").get<std::vector<double>>()});
+                           report.at("fill_fractions").get<std::vector<double>>(),
+                           report.value("wall_seconds_at_end", -1.0),
+                           report.value("steps_at_end", -1LL)});
     }
     s.analyzers = Json::parse(analyzers_text);
   } catch (const Json::exception& e) {

@@ -181,6 +181,8 @@ void TankRun::end_phase() {
     const double area = std::abs(polygon_area(spec_.geometry.compartment_outline(c)));
     report.fill_fractions.push_back(t.mass[c] / spec_.model.rho0 / area);
   }
+  report.wall_seconds_at_end = elapsed_wall_seconds();
+  report.steps_at_end = static_cast<long long>(steps_run_);
   reports_.push_back(report);
   ++phase_index_;
   phase_started_ = false;
@@ -219,13 +221,18 @@ RunSnapshot TankRun::snapshot() const {
   for (const auto& o : observers_)
     s.observer_triggers.push_back({o.trigger.start(), o.trigger.fired()});
   s.next_checkpoint_time = next_checkpoint_time_;
-  s.wall_seconds = wall_seconds_;
-  if (run_started_) {
-    s.wall_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - *run_started_).count();
-  }
+  s.wall_seconds = elapsed_wall_seconds();
   s.steps_run = steps_run_;
   return s;
+}
+
+double TankRun::elapsed_wall_seconds() const {
+  double seconds = wall_seconds_;
+  if (run_started_) {
+    seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - *run_started_).count();
+  }
+  return seconds;
 }
 
 void TankRun::restore(const RunSnapshot& s) {
@@ -404,9 +411,28 @@ Json TankRun::summary() const {
     Json fill = Json::object();
     for (std::size_t c = 0; c < r.fill_fractions.size(); ++c)
       fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
-    phases.push_back({{"name", r.name},
-                      {"c0", spec_.phases[phases.size()].sound_speed},
-                      {"fill_fraction_at_end", fill}});
+    const std::size_t p = phases.size();
+    Json phase = {{"name", r.name},
+                  {"c0", spec_.phases[p].sound_speed},
+                  {"simulated_seconds", spec_.phases[p].duration},
+                  {"fill_fraction_at_end", fill}};
+    // Run time of the phase: the difference of the cumulative clocks at the ends of this
+    // phase and the one before (both recorded unless restored from an older checkpoint).
+    const double wall_before = p ? reports_[p - 1].wall_seconds_at_end : 0.0;
+    const long long steps_before = p ? reports_[p - 1].steps_at_end : 0;
+    if (r.wall_seconds_at_end >= 0.0 && wall_before >= 0.0 && r.steps_at_end >= 0 &&
+        steps_before >= 0) {
+      const double wall = r.wall_seconds_at_end - wall_before;
+      const long long steps = r.steps_at_end - steps_before;
+      phase["wall_seconds"] = wall;
+      phase["steps"] = steps;
+      phase["wall_seconds_per_simulated_second"] =
+          spec_.phases[p].duration > 0.0 ? wall / spec_.phases[p].duration : 0.0;
+      phase["particle_steps_per_second"] =
+          wall > 0.0 ? static_cast<double>(steps) * static_cast<double>(state_.fluid.size()) / wall
+                     : 0.0;
+    }
+    phases.push_back(phase);
   }
   s["phases"] = phases;
   for (const auto& a : analyzers_) a->summarise(s);

@@ -25,6 +25,10 @@ inline constexpr int kCheckpointFormatVersion = 2;  // 2: /run sound_speed
 struct PhaseReport {
   std::string name;
   std::vector<double> fill_fractions;  // per compartment at the end of the phase
+  // The run's wall time and step count when the phase ended (cumulative, so that a phase
+  // continued from a checkpoint needs no phase-start state); -1 when not recorded.
+  double wall_seconds_at_end = -1.0;
+  long long steps_at_end = -1;
 };
 
 struct TriggerState {

@@ -88,6 +88,8 @@ class TankRun {
   void notify_observers(bool force);
   void checkpoint_to(const std::string& file_name);
   void checkpoint_phase_end(const std::string& finished_phase);
+  // Wall time of the whole run so far, the run() in progress included.
+  double elapsed_wall_seconds() const;
 
   CaseSpec spec_;
   SimulationState<2> state_;
