@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 
 #include "sloshsph/viz/observers.hpp"
 #include "sloshsph/viz/output_plan.hpp"
@@ -103,6 +104,22 @@ TEST(OutputPlan, SmallRunWritesFramesVtuMovieAndPlots) {
               std::filesystem::exists(dir / "movie.ogv"))
       << all;
   EXPECT_NE(all.find("frames: 6 frame_NNNNN.png"), std::string::npos) << all;
+}
+
+TEST(OutputPlan, PlotsOfRunsWithoutSamplesAreSkippedWithAReason) {
+  OutputPlan plan = parse(Json::parse(R"({"plots": {"pressures": true}})"));
+  const auto dir = testing::scratch_dir("plan_no_samples");
+  {
+    // A run stopped during an unrecorded settle: the header, no samples yet.
+    std::ofstream csv(dir / "pressures.csv");
+    csv << "t,C01_U,C01_L\n";
+  }
+  const auto report = plan.finish_run(dir);
+  std::string all;
+  for (const auto& line : report) all += line + "\n";
+  EXPECT_NE(all.find("skipped pressure_histories.png (fewer than 2 rows"), std::string::npos)
+      << all;
+  EXPECT_FALSE(std::filesystem::exists(dir / "pressure_histories.png"));
 }
 
 }  // namespace

@@ -134,9 +134,17 @@ std::vector<std::string> OutputPlan::finish_run(const std::filesystem::path& out
         continue;
       }
       try {
+        const CsvTable table = read_csv(csv);
+        // A run stopped before its first samples (or during an unrecorded settle) has no
+        // line to draw; VTK would only complain.
+        if (table.columns.empty() || table.columns.front().size() < 2) {
+          report.push_back(std::string("plots: skipped ") + job.png + " (fewer than 2 rows in " +
+                           job.csv + ")");
+          continue;
+        }
         if (!context_)
           context_ = std::make_shared<OffscreenContext>(plots->size.width, plots->size.height);
-        job.draw(*context_, read_csv(csv), out_dir / job.png, job.size);
+        job.draw(*context_, table, out_dir / job.png, job.size);
         report.push_back(std::string("plots: wrote ") + job.png);
       } catch (const std::exception& e) {
         report.push_back(std::string("plots: could not draw ") + job.png + ": " + e.what());
