@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -183,6 +184,26 @@ TEST(RunCommand, SigtermWritesACheckpointAndTheContinuedRunMatchesAnUninterrupte
   const Json b = Json::parse(file_text(split / "summary.json"));
   EXPECT_EQ(a["peak_skin_pressure"], b["peak_skin_pressure"]);
   EXPECT_EQ(a["steps"], b["steps"]);
+  // The in-situ output carries on where it stopped: the same frames, numbered on, and one
+  // VTU series (builds without viz write neither, in both folders).
+  auto frames = [](const fs::path& dir) {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("frame_", 0) == 0) names.push_back(name);
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  EXPECT_EQ(frames(straight), frames(split));
+  if (!frames(straight).empty()) {
+    EXPECT_EQ(file_text(straight / frames(straight).back()),
+              file_text(split / frames(straight).back()));
+  }
+  EXPECT_EQ(fs::exists(straight / "particles.pvd"), fs::exists(split / "particles.pvd"));
+  if (fs::exists(straight / "particles.pvd")) {
+    EXPECT_EQ(file_text(straight / "particles.pvd"), file_text(split / "particles.pvd"));
+  }
 
   // A corrupted checkpoint is refused with a clear error, exit 2.
   std::string bytes = file_text(split / "final.h5");

@@ -218,8 +218,11 @@ RunSnapshot TankRun::snapshot() const {
     const std::string key = a->checkpoint_key();
     if (!key.empty()) s.analyzers[key] = a->save_state();
   }
-  for (const auto& o : observers_)
+  for (const auto& o : observers_) {
     s.observer_triggers.push_back({o.trigger.start(), o.trigger.fired()});
+    const std::string key = o.observer->checkpoint_key();
+    if (!key.empty()) s.analyzers[observer_state_prefix + key] = o.observer->save_state();
+  }
   s.next_checkpoint_time = next_checkpoint_time_;
   s.wall_seconds = elapsed_wall_seconds();
   s.steps_run = steps_run_;
@@ -263,6 +266,16 @@ void TankRun::restore(const RunSnapshot& s) {
       a->restore_state(s.analyzers[key]);
     } catch (const Json::exception& e) {
       throw CheckpointError("checkpointed state of analyzer \"" + key +
+                            "\" is unreadable: " + e.what());
+    }
+  }
+  for (auto& o : observers_) {
+    const std::string key = observer_state_prefix + o.observer->checkpoint_key();
+    if (key == observer_state_prefix || !s.analyzers.contains(key)) continue;
+    try {
+      o.observer->restore_state(s.analyzers[key]);
+    } catch (const Json::exception& e) {
+      throw CheckpointError("checkpointed state of observer \"" + key +
                             "\" is unreadable: " + e.what());
     }
   }

@@ -28,6 +28,17 @@ double RunClock::run_time(const FrameState& state) {
   return last_;
 }
 
+Json RunClock::save() const {
+  return {{"offset", offset_}, {"last", last_}, {"started", started_}, {"phase", phase_}};
+}
+
+void RunClock::restore(const Json& saved) {
+  offset_ = saved.at("offset").get<double>();
+  last_ = saved.at("last").get<double>();
+  started_ = saved.at("started").get<bool>();
+  phase_ = saved.at("phase").get<std::string>();
+}
+
 VtuObserver::VtuObserver(std::filesystem::path out_dir, Compressor compressor, double period,
                          std::shared_ptr<OutputTimings> timings)
     : out_dir_(std::move(out_dir)),
@@ -47,6 +58,25 @@ void VtuObserver::observe(const FrameState& state) {
   index_.add({clock_.run_time(state), state.phase, state.time, file});
   index_.write(out_dir_ / "particles.pvd");
   if (timings_) ++timings_->vtu_files, timings_->vtu_ms += milliseconds_since(start);
+}
+
+Json VtuObserver::save_state() const {
+  Json entries = Json::array();
+  for (const auto& e : index_.entries())
+    entries.push_back(
+        {{"time", e.time}, {"phase", e.phase}, {"phase_time", e.phase_time}, {"file", e.file}});
+  return {{"entries", entries}, {"clock", clock_.save()}};
+}
+
+void VtuObserver::restore_state(const Json& saved) {
+  // Files the interrupted run wrote after the checkpoint are overwritten as the run repeats
+  // those steps; the index drops them now.
+  index_ = PvdIndex();
+  for (const auto& e : saved.at("entries")) {
+    index_.add({e.at("time").get<double>(), e.at("phase").get<std::string>(),
+                e.at("phase_time").get<double>(), e.at("file").get<std::string>()});
+  }
+  clock_.restore(saved.at("clock"));
 }
 
 FrameObserver::FrameObserver(std::shared_ptr<OffscreenContext> context, FrameStyle style,

@@ -1,7 +1,9 @@
 #pragma once
 // Analyzer role (HOOMD-blue): something that looks at the run on a trigger and never changes it.
 #include <memory>
+#include <string>
 
+#include "sloshsph/config.hpp"
 #include "sloshsph/view.hpp"
 
 namespace sloshsph {
@@ -12,6 +14,12 @@ class Observer {
   virtual void begin(const SceneInfo& /*scene*/) {}
   virtual void observe(const FrameState& state) = 0;
   virtual void end(const FrameState& /*final_state*/) {}
+  // Checkpointing, as for analyzers: an observer with a key has its save_state() stored in
+  // checkpoints, and restore_state() lets a continued run carry on where the checkpoint was
+  // (file numbering, indexes) instead of starting its outputs over.
+  virtual std::string checkpoint_key() const { return {}; }
+  virtual Json save_state() const { return Json::object(); }
+  virtual void restore_state(const Json& /*saved*/) {}
 };
 
 // Fires every `period` seconds of simulated time (period 0: every step). Firing times are

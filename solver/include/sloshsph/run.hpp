@@ -112,6 +112,9 @@ class TankRun {
   std::optional<std::chrono::steady_clock::time_point> run_started_;  // set while run() runs
 };
 
+// Observers' checkpointed states share the analyzers' map, under this prefix and their key.
+inline constexpr const char* observer_state_prefix = "observer:";
+
 // The analyzers the case's "output" section asks for, writing into directory.
 void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory);
 

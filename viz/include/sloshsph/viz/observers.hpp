@@ -25,6 +25,8 @@ class RunClock {
  public:
   explicit RunClock(double step_hint) : step_hint_(step_hint > 0.0 ? step_hint : 1e-6) {}
   double run_time(const FrameState& state);
+  Json save() const;
+  void restore(const Json& saved);
 
  private:
   double step_hint_;
@@ -41,6 +43,10 @@ class VtuObserver : public Observer {
               std::shared_ptr<OutputTimings> timings);
   void begin(const SceneInfo& scene) override;
   void observe(const FrameState& state) override;
+  // The .pvd index and the run clock: a continued run appends to the series it belongs to.
+  std::string checkpoint_key() const override { return "vtu"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
 
  private:
   std::filesystem::path out_dir_;
@@ -57,6 +63,12 @@ class FrameObserver : public Observer {
                 std::filesystem::path out_dir, std::shared_ptr<OutputTimings> timings);
   void begin(const SceneInfo& scene) override;
   void observe(const FrameState& state) override;
+  // The frame count: a continued run numbers its frames on from the checkpoint's.
+  std::string checkpoint_key() const override { return "frames"; }
+  Json save_state() const override { return {{"frames_written", frames_written_}}; }
+  void restore_state(const Json& saved) override {
+    frames_written_ = saved.at("frames_written").get<long long>();
+  }
 
  private:
   std::shared_ptr<OffscreenContext> context_;
