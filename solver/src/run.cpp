@@ -318,6 +318,35 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
     return r;
   };
   total_remaining = remaining_time();
+  // The ETA comes from the current phase's own pace (a gust at a higher c0 costs more per
+  // simulated second than the settle before it); phases not yet begun are costed at that pace
+  // scaled by their c0 (the time step goes as 1 / c0). Until the phase has a pace, the run's
+  // average pace stands in.
+  std::size_t paced_phase = spec_.phases.size();
+  double pace_start_time = 0.0;
+  auto pace_start_wall = start;
+  auto eta = [&](double elapsed) {
+    if (phase_index_ >= spec_.phases.size()) return 0.0;
+    if (paced_phase != phase_index_) {
+      paced_phase = phase_index_;
+      pace_start_time = state_.time;
+      pace_start_wall = Clock::now();
+    }
+    const double phase_done = state_.time - pace_start_time;
+    const double phase_wall = std::chrono::duration<double>(Clock::now() - pace_start_wall).count();
+    if (phase_done <= 0.0 || phase_wall < 1.0) {
+      const double done = total_remaining - remaining_time();
+      return done > 0.0 ? elapsed * remaining_time() / done : 0.0;
+    }
+    const double pace = phase_wall / phase_done;  // wall seconds per simulated second
+    const double c0_now = spec_.phases[phase_index_].sound_speed;
+    double seconds = (spec_.phases[phase_index_].duration - state_.time) * pace;
+    for (std::size_t p = phase_index_ + 1; p < spec_.phases.size(); ++p) {
+      const double c0 = spec_.phases[p].sound_speed;
+      seconds += spec_.phases[p].duration * pace * (c0 > 0.0 && c0_now > 0.0 ? c0 / c0_now : 1.0);
+    }
+    return seconds;
+  };
   auto report = [&]() {
     if (!progress) return;
     ProgressInfo info;
@@ -332,9 +361,7 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     info.steps_per_second =
         elapsed > 0.0 ? static_cast<double>(steps_run_ - first_step) / elapsed : 0.0;
-    const double left = remaining_time();
-    const double done = total_remaining - left;
-    info.eta_seconds = done > 0.0 ? elapsed * left / done : 0.0;
+    info.eta_seconds = eta(elapsed);
     info.particles = state_.fluid.size();
     progress(info);
   };
