@@ -81,7 +81,9 @@ int bench_command(const std::vector<std::string>& args) {
     arguments = parse_arguments(args);
     Json document = load_json_file(arguments.case_file);
     for (const auto& o : arguments.overrides) apply_override(document, o);
-    spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path());
+    // The benchmark writes nothing: a case's frames, VTU and plots are passed over.
+    spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path(),
+                      pass_over_in_situ_output());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -36,6 +36,25 @@ TEST(Config, MinimalCaseResolvesWithDefaultsAndDerivedValues) {
   EXPECT_LT(spec.resolved["sound_speed"]["expected_compression"].get<double>(), 0.01);
 }
 
+TEST(Config, InSituOutputKeysPassOnlyWhereAskedTo) {
+  Json d = minimal_case();
+  d["output"]["frames"] = Json::parse(R"({"every": 0.05})");
+  d["output"]["vtu"] = Json::parse(R"({"every": 0.25})");
+  // Without a hook nobody owns them: unknown keys, named.
+  EXPECT_EQ(error_path(d), "/output/frames");
+  // The pass-over hook takes them as given into the resolved case...
+  const CaseSpec spec = parse_case(d, ".", pass_over_in_situ_output());
+  EXPECT_EQ(spec.resolved["output"]["vtu"]["every"].get<double>(), 0.25);
+  // ...and nothing else: a misspelt key is still an error.
+  d["output"]["framez"] = Json::object();
+  try {
+    parse_case(d, ".", pass_over_in_situ_output());
+    ADD_FAILURE() << "output.framez was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.path(), "/output/framez");
+  }
+}
+
 TEST(Config, UnknownKeyIsNamedWithItsPath) {
   Json d = minimal_case();
   d["resolution"]["dxx"] = 1.0;

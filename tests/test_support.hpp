@@ -22,8 +22,9 @@ inline Json load_case(const std::string& relative, const std::vector<std::string
   return d;
 }
 
+// As the benchmark parses: the solver tests render nothing, so viz's output keys pass.
 inline CaseSpec parse(const Json& d) {
-  return parse_case(d, source_dir() / "cases");
+  return parse_case(d, source_dir() / "cases", pass_over_in_situ_output());
 }
 
 // A fresh, empty output folder per test. The test's name and the process id keep tests that

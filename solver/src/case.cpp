@@ -177,6 +177,14 @@ PeriodicBox<2> periodic_box(const CaseSpec& spec) {
   return PeriodicBox<2>::along(0, lower.x(), upper.x() - lower.x());
 }
 
+OutputSectionHook pass_over_in_situ_output() {
+  return [](ConfigNode& output) {
+    for (const char* key : {"frames", "vtu", "plots"}) {
+      if (output.has(key)) output.raw(key);
+    }
+  };
+}
+
 CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
                     const OutputSectionHook& output_hook) {
   CaseSpec spec;

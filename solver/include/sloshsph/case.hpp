@@ -82,6 +82,11 @@ struct CaseSpec {
 // node before unknown keys are rejected.
 using OutputSectionHook = std::function<void(ConfigNode& output)>;
 
+// For consumers that write no in-situ output (the benchmark, solver-only tests): accepts the
+// output keys the visualisation layer owns (frames, vtu, plots) as given, unvalidated, so that
+// the same case files serve them. The command line's run and sweep validate them instead.
+OutputSectionHook pass_over_in_situ_output();
+
 // The case's periodic axes: x for a channel, none otherwise.
 PeriodicBox<2> periodic_box(const CaseSpec& spec);
 
