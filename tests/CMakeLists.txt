@@ -48,7 +48,8 @@ add_test(NAME validate_quick
 add_test(NAME validate_quick_known_failure_lj_density_diffusion
   COMMAND sloshsph validate --quick --suite validation --only full_compartment_dd
           --out ${CMAKE_CURRENT_BINARY_DIR}/validate_known_failure)
-set_tests_properties(validate_quick_known_failure_lj_density_diffusion PROPERTIES WILL_FAIL TRUE TIMEOUT 600)
+set_tests_properties(validate_quick_known_failure_lj_density_diffusion PROPERTIES WILL_FAIL TRUE TIMEOUT 600
+                     ENVIRONMENT "OMP_NUM_THREADS=1")
 add_test(NAME stress_quick
   COMMAND sloshsph validate --quick --suite stress --out ${CMAKE_CURRENT_BINARY_DIR}/stress_quick)
 set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRONMENT "OMP_NUM_THREADS=1")
