@@ -83,6 +83,15 @@ void print_summary(const TankRun& run, const Json& summary) {
         phase["c0"].get<double>(), phase["steps"].get<long long>(),
         phase["wall_seconds"].get<double>(),
         phase["wall_seconds_per_simulated_second"].get<double>());
+    if (phase.contains("extremes")) {
+      const Json& e = phase["extremes"];
+      std::printf(
+          "  %-24s largest speed %.2f m/s = %.3f c0 at %.3f s, compression %.3f %% at "
+          "%.3f s\n",
+          "", e["max_speed"].get<double>(), e["max_speed_over_c0"].get<double>(),
+          e["max_speed_time"].get<double>(), 100.0 * e["max_compression"].get<double>(),
+          e["max_compression_time"].get<double>());
+    }
   }
   for (const auto& report : run.phase_reports()) {
     if (report.fill_fractions.size() < 2) continue;

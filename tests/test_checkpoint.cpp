@@ -150,6 +150,7 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
   }
   EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(split_dir / "pressures.csv"));
   EXPECT_EQ(file_text(straight_dir / "cog.csv"), file_text(split_dir / "cog.csv"));
+  EXPECT_EQ(file_text(straight_dir / "extremes.csv"), file_text(split_dir / "extremes.csv"));
   // The gust from settled.h5 into a fresh folder: the same gust, the same pressures.
   const auto gust_dir = scratch_dir("ckpt_wing_gust");
   {

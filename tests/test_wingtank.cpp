@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "test_support.hpp"
@@ -60,6 +61,43 @@ TEST(WingTankRun, ReducedTankSurvivesTheGustWithFinitePressuresAndMass) {
   }
   EXPECT_EQ(steps, summary["steps"].get<long long>());
   EXPECT_LE(wall, summary["wall_seconds"].get<double>());
+
+  // extremes.csv: window maxima whose largest, per phase, are at most the phase's extremes in
+  // the summary; over all phases those are the run's largest speed and compression.
+  std::ifstream extremes(dir / "extremes.csv");
+  std::getline(extremes, header);
+  EXPECT_EQ(header, "phase,t,max_speed,max_speed_over_c0,max_compression,min_dt");
+  std::map<std::string, double> fastest, most_compressed;
+  int extreme_rows = 0;
+  while (std::getline(extremes, line)) {
+    ++extreme_rows;
+    std::stringstream s(line);
+    std::string phase, cell;
+    std::getline(s, phase, ',');
+    std::vector<double> v;
+    while (std::getline(s, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 5u) << line;
+    for (const double x : v) ASSERT_TRUE(std::isfinite(x)) << line;
+    const double c0 = summary["phases"][phase == "settle" ? 0 : 1]["c0"].get<double>();
+    // The CSV holds 9 significant digits.
+    EXPECT_NEAR(v[2], v[1] / c0, 1e-8 * v[1] / c0) << line;
+    EXPECT_GT(v[4], 0.0) << line;
+    fastest[phase] = std::max(fastest[phase], v[1]);
+    most_compressed[phase] = std::max(most_compressed[phase], v[3]);
+  }
+  EXPECT_GE(extreme_rows, 30);  // 0.5 s + 0.3 s at 25 ms
+  double run_fastest = 0.0, run_compressed = 0.0;
+  for (const auto& phase : summary["phases"]) {
+    const std::string name = phase["name"].get<std::string>();
+    const Json& e = phase["extremes"];
+    EXPECT_GE(e["max_speed"].get<double>() * (1.0 + 1e-8), fastest[name]) << name;
+    EXPECT_GE(e["max_compression"].get<double>() * (1.0 + 1e-8), most_compressed[name]) << name;
+    EXPECT_GT(fastest[name], 0.0) << name;
+    run_fastest = std::max(run_fastest, e["max_speed"].get<double>());
+    run_compressed = std::max(run_compressed, e["max_compression"].get<double>());
+  }
+  EXPECT_EQ(run_fastest, summary["max_speed"].get<double>());
+  EXPECT_EQ(run_compressed, summary["max_compression"].get<double>());
 }
 
 // The gust runs at a higher c0 than the settle. At the change the densities are re-expressed

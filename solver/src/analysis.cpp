@@ -421,6 +421,103 @@ void EnergyTracker::summarise(Json& summary) const {
                        {"total_change_j", last_total_ - first_total_}};
 }
 
+// ---------------------------------------------------------------- extremes
+
+namespace {
+Json peak_json(const ExtremesTracker::Peak& p) {
+  return {{"speed", p.speed},
+          {"speed_time", p.speed_time},
+          {"compression", p.compression},
+          {"compression_time", p.compression_time},
+          {"sound_speed", p.sound_speed}};
+}
+ExtremesTracker::Peak peak_from(const Json& j) {
+  return {j.at("speed").get<double>(), j.at("speed_time").get<double>(),
+          j.at("compression").get<double>(), j.at("compression_time").get<double>(),
+          j.at("sound_speed").get<double>()};
+}
+void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
+  if (state.step_speed > p.speed) p.speed = state.step_speed, p.speed_time = state.time;
+  if (state.step_compression > p.compression) {
+    p.compression = state.step_compression, p.compression_time = state.time;
+  }
+}
+}  // namespace
+
+ExtremesTracker::ExtremesTracker(double every, const std::filesystem::path& directory)
+    : every_(every),
+      csv_(directory / "extremes.csv",
+           "phase,t,max_speed,max_speed_over_c0,max_compression,min_dt") {}
+
+void ExtremesTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+  csv_.ensure_open();
+  phase_ = phase.name;
+  next_ = state.time + every_;
+  window_ = Peak{};
+  window_.sound_speed = state.sound_speed;
+  window_min_dt_ = 0.0;
+  phases_.push_back({phase.name, window_});
+}
+
+void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&) {
+  if (phases_.empty()) return;
+  raise_peak(window_, state);
+  raise_peak(phases_.back().second, state);
+  window_min_dt_ = window_min_dt_ > 0.0 ? std::min(window_min_dt_, state.dt) : state.dt;
+  if (!sample_due(state.time, every_, next_)) return;
+  const double c0 = window_.sound_speed;
+  csv_.out() << phase_ << ',' << state.time << ',' << window_.speed << ','
+             << (c0 > 0.0 ? window_.speed / c0 : 0.0) << ',' << window_.compression << ','
+             << window_min_dt_ << '\n';
+  csv_.out().flush();
+  window_ = Peak{};
+  window_.sound_speed = c0;
+  window_min_dt_ = 0.0;
+}
+
+void ExtremesTracker::summarise(Json& summary) const {
+  // Into each finished phase's report, and the phase in progress (if any) apart.
+  Json& reports = summary["phases"];
+  for (std::size_t p = 0; p < phases_.size(); ++p) {
+    const Peak& peak = phases_[p].second;
+    const Json extremes = {
+        {"max_speed", peak.speed},
+        {"max_speed_time", peak.speed_time},
+        {"max_speed_over_c0", peak.sound_speed > 0.0 ? peak.speed / peak.sound_speed : 0.0},
+        {"max_compression", peak.compression},
+        {"max_compression_time", peak.compression_time}};
+    if (reports.is_array() && p < reports.size() &&
+        reports[p].value("name", std::string()) == phases_[p].first) {
+      reports[p]["extremes"] = extremes;
+    } else {
+      summary["phase_in_progress_extremes"] = extremes;
+    }
+  }
+}
+
+Json ExtremesTracker::save_state() const {
+  Json phases = Json::array();
+  for (const auto& [name, peak] : phases_)
+    phases.push_back({{"name", name}, {"peak", peak_json(peak)}});
+  return {{"phase", phase_},
+          {"next", next_},
+          {"window", peak_json(window_)},
+          {"window_min_dt", window_min_dt_},
+          {"phases", phases},
+          {"csv_bytes", csv_.bytes()}};
+}
+
+void ExtremesTracker::restore_state(const Json& saved) {
+  phase_ = saved.at("phase").get<std::string>();
+  next_ = saved.at("next").get<double>();
+  window_ = peak_from(saved.at("window"));
+  window_min_dt_ = saved.at("window_min_dt").get<double>();
+  phases_.clear();
+  for (const auto& p : saved.at("phases"))
+    phases_.push_back({p.at("name").get<std::string>(), peak_from(p.at("peak"))});
+  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+}
+
 // ---------------------------------------------------------------- hydrostatic profile
 
 std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const ParticleSet<2>& fluid,

@@ -381,6 +381,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.output.cog_every = period("cog", 0.025);
     spec.output.front_every = period("front", 0.01);
     spec.output.energy_every = period("energy", 0.01);
+    spec.output.extremes_every = period("extremes", 0.025);
     if (output.has("profile")) {
       ConfigNode profile = output.child("profile");
       spec.output.profile_bins =

@@ -24,8 +24,10 @@ void BlowUpGuard<Dim>::check(SimulationState<Dim>& state) const {
                         (f.position[i].array() <= domain_upper.array()).all();
     bad = bad || !finite || !inside || !density_within_bounds(relative);
   }
+  state.step_compression = worst;
+  state.step_speed = std::sqrt(fastest2);
   state.max_compression = std::max(state.max_compression, worst);
-  state.max_speed = std::max(state.max_speed, std::sqrt(fastest2));
+  state.max_speed = std::max(state.max_speed, state.step_speed);
   if (!bad) return;
   // Find the first offender in a fixed order so that the message is reproducible.
   for (std::size_t i = 0; i < n; ++i) {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sloshsph/case.hpp"
@@ -159,6 +160,35 @@ class EnergyTracker final : public Analyzer {
   double max_kinetic_ = 0.0, last_kinetic_ = 0.0;
   double first_total_ = 0.0, last_total_ = 0.0;
   bool have_first_ = false;
+};
+
+// The largest fluid speed (also as a fraction of the phase's c0) and compression, and the
+// smallest dt, over each sampling window of every phase (extremes.csv), and per phase with
+// their times in the summary: what a phase's sound_speed should be chosen from (keep the
+// speed under 0.1 c0) and where the slams are.
+class ExtremesTracker final : public Analyzer {
+ public:
+  ExtremesTracker(double every, const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
+  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void summarise(Json& summary) const override;
+  std::string checkpoint_key() const override { return "extremes"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
+
+  struct Peak {
+    double speed = 0.0, speed_time = 0.0, compression = 0.0, compression_time = 0.0;
+    double sound_speed = 0.0;  // the phase's c0
+  };
+
+ private:
+  double every_;
+  CsvHistory csv_;
+  std::string phase_;
+  double next_ = 0.0;
+  Peak window_;
+  double window_min_dt_ = 0.0;
+  std::vector<std::pair<std::string, Peak>> phases_;  // in phase order, the current one last
 };
 
 struct Energy {

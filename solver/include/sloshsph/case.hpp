@@ -39,6 +39,7 @@ struct OutputSpec {
   double cog_every = 0.0;
   double front_every = 0.0;
   double energy_every = 0.0;
+  double extremes_every = 0.0;
   int profile_bins = 0;              // hydrostatic pressure profile at the end; 0: not written
   std::string analytic_compartment;  // e.g. "C01": full-compartment check; empty: none
   bool checkpoints = true;           // phase-end and on-interrupt checkpoints (run command)

@@ -18,6 +18,10 @@ struct SimulationState {
   double max_compression = 0.0;  // largest |rho/rho0 - 1| seen so far
   double min_dt = 0.0;           // smallest dt taken so far (0: none yet)
   double max_speed = 0.0;        // largest fluid speed seen so far (check against c0 / 10)
+  // The last step's largest |rho/rho0 - 1| and fluid speed (the guard's; not checkpointed:
+  // every step sets them before anything reads them).
+  double step_compression = 0.0;
+  double step_speed = 0.0;
   // The c0 of the equation of state the fluid densities belong to (phases may change it).
   double sound_speed = 0.0;
 };
