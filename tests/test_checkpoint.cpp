@@ -164,6 +164,35 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
   EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(gust_dir / "pressures.csv"));
 }
 
+// A case that gains an analyzer between the interrupted run and its continuation: the new
+// analyzer starts where the checkpoint is and says so.
+TEST(Checkpoint, AnalyzerAddedOnContinuingStartsAtTheCheckpoint) {
+  Json without = load_case("cases/wingtank_30.json", kSmallWingTank);
+  without["output"].erase("extremes");
+  const auto dir = scratch_dir("ckpt_added_analyzer");
+  {
+    TankRun first(parse(without));
+    attach_case_analyzers(first, dir);
+    first.set_checkpoint_plan({dir, 0.0});
+    first.run({}, 1000 + 7);
+    ASSERT_EQ(first.current_phase(), 1u);
+    first.save_checkpoint(dir / "checkpoint.h5");
+  }
+  ASSERT_FALSE(fs::exists(dir / "extremes.csv"));
+  TankRun second(parse(load_case("cases/wingtank_30.json", kSmallWingTank)));
+  attach_case_analyzers(second, dir);
+  const RunSnapshot snapshot = read_checkpoint(dir / "checkpoint.h5");
+  second.restore(snapshot);
+  ASSERT_TRUE(second.run());
+  const Json summary = second.summary();
+  EXPECT_FALSE(summary["phases"][0].contains("extremes"));  // the settle was not tracked
+  const Json& gust = summary["phases"][1]["extremes"];
+  EXPECT_DOUBLE_EQ(gust["tracked_from_time"].get<double>(), snapshot.state.time);
+  EXPECT_GT(gust["max_speed"].get<double>(), 0.0);
+  EXPECT_GE(gust["max_speed_time"].get<double>(), snapshot.state.time);
+  EXPECT_TRUE(fs::exists(dir / "extremes.csv"));
+}
+
 TEST(Checkpoint, RunWritesPhaseEndAndPeriodicCheckpointsAtomically) {
   const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
   const auto dir = scratch_dir("ckpt_plan");

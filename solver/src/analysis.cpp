@@ -429,12 +429,13 @@ Json peak_json(const ExtremesTracker::Peak& p) {
           {"speed_time", p.speed_time},
           {"compression", p.compression},
           {"compression_time", p.compression_time},
-          {"sound_speed", p.sound_speed}};
+          {"sound_speed", p.sound_speed},
+          {"from", p.from}};
 }
 ExtremesTracker::Peak peak_from(const Json& j) {
-  return {j.at("speed").get<double>(), j.at("speed_time").get<double>(),
+  return {j.at("speed").get<double>(),       j.at("speed_time").get<double>(),
           j.at("compression").get<double>(), j.at("compression_time").get<double>(),
-          j.at("sound_speed").get<double>()};
+          j.at("sound_speed").get<double>(), j.at("from").get<double>()};
 }
 void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
   if (state.step_speed > p.speed) p.speed = state.step_speed, p.speed_time = state.time;
@@ -456,7 +457,9 @@ void ExtremesTracker::begin_phase(const PhaseSpec& phase, const SimulationState<
   window_ = Peak{};
   window_.sound_speed = state.sound_speed;
   window_min_dt_ = 0.0;
-  phases_.push_back({phase.name, window_});
+  Peak phase_peak = window_;
+  phase_peak.from = state.time;
+  phases_.push_back({phase.name, phase_peak});
 }
 
 void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&) {
@@ -476,19 +479,24 @@ void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&)
 }
 
 void ExtremesTracker::summarise(Json& summary) const {
-  // Into each finished phase's report, and the phase in progress (if any) apart.
+  // Into the report of the finished phase of the same name (in order: a tracker added on a
+  // restart knows only the phases since), and the phase in progress apart.
   Json& reports = summary["phases"];
-  for (std::size_t p = 0; p < phases_.size(); ++p) {
-    const Peak& peak = phases_[p].second;
-    const Json extremes = {
+  std::size_t next_report = 0;
+  for (const auto& [name, peak] : phases_) {
+    Json extremes = {
         {"max_speed", peak.speed},
         {"max_speed_time", peak.speed_time},
         {"max_speed_over_c0", peak.sound_speed > 0.0 ? peak.speed / peak.sound_speed : 0.0},
         {"max_compression", peak.compression},
         {"max_compression_time", peak.compression_time}};
-    if (reports.is_array() && p < reports.size() &&
-        reports[p].value("name", std::string()) == phases_[p].first) {
-      reports[p]["extremes"] = extremes;
+    if (peak.from > 0.0) extremes["tracked_from_time"] = peak.from;
+    while (reports.is_array() && next_report < reports.size() &&
+           reports[next_report].value("name", std::string()) != name) {
+      ++next_report;
+    }
+    if (reports.is_array() && next_report < reports.size()) {
+      reports[next_report++]["extremes"] = extremes;
     } else {
       summary["phase_in_progress_extremes"] = extremes;
     }

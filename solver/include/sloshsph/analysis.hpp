@@ -179,6 +179,7 @@ class ExtremesTracker final : public Analyzer {
   struct Peak {
     double speed = 0.0, speed_time = 0.0, compression = 0.0, compression_time = 0.0;
     double sound_speed = 0.0;  // the phase's c0
+    double from = 0.0;         // phase time it was tracked from (> 0: added on a restart)
   };
 
  private:
