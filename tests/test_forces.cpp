@@ -6,20 +6,14 @@
 #include "sloshsph/eos.hpp"
 #include "sloshsph/forces.hpp"
 #include "sloshsph/integrator.hpp"
+#include "test_blocks.hpp"
 
 namespace sloshsph {
 namespace {
 
+// The shared block model (test_blocks.hpp); these tests have no walls and no diffusion.
 ModelParameters test_model() {
-  ModelParameters m;
-  m.kernel = KernelType::cubic_spline;
-  m.dx = 0.01;
-  m.h = 0.013;
-  m.rho0 = 1000.0;
-  m.c0 = 20.0;
-  m.alpha = 0.05;
-  m.mu = 1e-3;
-  return m;
+  return testing::block_model(KernelType::cubic_spline, false);
 }
 
 // A jittered block of fluid with random velocities and densities, no walls.
