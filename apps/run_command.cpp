@@ -76,11 +76,18 @@ void print_summary(const TankRun& run, const Json& summary) {
       mach > 0.1 ? "  (over 0.1 c0: raise the phase's sound_speed.expected_max_speed)" : "");
   for (const auto& phase : summary["phases"]) {
     if (!phase.contains("wall_seconds")) continue;  // continued from an older checkpoint
+    std::string changes;
+    for (const auto& change : phase.value("c0_changes", Json::array())) {
+      char text[64];
+      std::snprintf(text, sizeof text, ", %.0f m/s from %.3g s", change["c0"].get<double>(),
+                    change["at"].get<double>());
+      changes += text;
+    }
     std::printf(
-        "  phase %-18s %.3f s simulated at c0 %.0f m/s: %lld steps, %.1f s wall = %.1f s "
+        "  phase %-18s %.3f s simulated at c0 %.0f m/s%s: %lld steps, %.1f s wall = %.1f s "
         "per simulated second\n",
         phase["name"].get<std::string>().c_str(), phase["simulated_seconds"].get<double>(),
-        phase["c0"].get<double>(), phase["steps"].get<long long>(),
+        phase["c0"].get<double>(), changes.c_str(), phase["steps"].get<long long>(),
         phase["wall_seconds"].get<double>(),
         phase["wall_seconds_per_simulated_second"].get<double>());
     if (phase.contains("extremes")) {
@@ -175,6 +182,11 @@ int run_command(const std::vector<std::string>& args) {
       std::snprintf(text, sizeof text, "%s%s %.3g", sound_speeds.empty() ? "" : ", ",
                     phase.name.c_str(), phase.sound_speed);
       sound_speeds += text;
+      for (const auto& change : phase.sound_speed_changes) {
+        if (change.at >= phase.duration) continue;
+        std::snprintf(text, sizeof text, " (%.3g from %.3g s)", change.sound_speed, change.at);
+        sound_speeds += text;
+      }
     }
     std::fprintf(stderr,
                  "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %s m/s, %d "

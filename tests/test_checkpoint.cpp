@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <map>
 
 #include "sloshsph/checkpoint.hpp"
 #include "test_support.hpp"
@@ -162,6 +163,102 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
     expect_identical_states(straight, gust.state());
   }
   EXPECT_EQ(file_text(straight_dir / "pressures.csv"), file_text(gust_dir / "pressures.csv"));
+}
+
+// Records, at every step, the time, c0 and dt a run has when the analyzers see it, and the
+// pressures (by particle id) at the step that lands on `mark`.
+class StepRecorder final : public Analyzer {
+ public:
+  explicit StepRecorder(double mark) : mark_(mark) {}
+  struct Step {
+    std::uint64_t step;
+    std::size_t phase;
+    double time, sound_speed, dt;
+  };
+  void begin_phase(const PhaseSpec&, const SimulationState<2>&) override { ++phase_; }
+  void after_step(const SimulationState<2>& state, const Point2&) override {
+    steps.push_back({state.step, phase_, state.time, state.sound_speed, state.dt});
+    if (phase_ == 2 && state.time == mark_) {
+      for (std::size_t i = 0; i < state.fluid.size(); ++i)
+        pressure_at_mark[state.fluid.id[i]] = state.fluid.pressure[i];
+    }
+  }
+  std::vector<Step> steps;
+  std::map<std::uint64_t, double> pressure_at_mark;
+
+ private:
+  double mark_;
+  std::size_t phase_ = 0;
+};
+
+TEST(Checkpoint, GustChangesC0AtItsTimeWithPressureContinuousAndContinuesBitIdentical) {
+  const double at = 0.1;
+  std::vector<std::string> changed = kSmallWingTank;
+  changed.push_back("phases.1.sound_speed.changes=[{\"at\": 0.1, \"c0\": 40}]");
+  const CaseSpec spec = parse(load_case("cases/wingtank_30.json", changed));
+  const double c0_before = spec.phases[1].sound_speed;
+  ASSERT_EQ(c0_before, 350.0);
+
+  SimulationState<2> straight;
+  const StepRecorder* record = nullptr;
+  TankRun run(spec);
+  {
+    auto recorder = std::make_unique<StepRecorder>(at);
+    record = recorder.get();
+    run.add_analyzer(std::move(recorder));
+    ASSERT_TRUE(run.run());
+    straight = run.state();
+  }
+  // A step lands exactly on the change; from it on (and only then) the run has the new c0, and
+  // its steps grow with 1 / c0.
+  std::uint64_t change_step = 0;
+  double dt_before = 0.0, dt_after = 0.0;
+  for (const auto& s : record->steps) {
+    if (s.phase != 2) continue;
+    EXPECT_EQ(s.sound_speed, s.time < at ? c0_before : 40.0) << "t = " << s.time;
+    if (s.time == at) change_step = s.step;
+    if (s.time < at) dt_before = s.dt;
+    if (s.time > at + 0.01 && dt_after == 0.0) dt_after = s.dt;
+  }
+  ASSERT_GT(change_step, 0u) << "no step landed on the change";
+  EXPECT_GT(dt_after, 4.0 * dt_before);
+  EXPECT_EQ(run.summary()["phases"][1]["c0_changes"][0]["c0"], 40.0);
+
+  // The pressures the run carries on with are those it had: the same steps, ended at the
+  // change, give them at the old c0.
+  {
+    std::vector<std::string> ended = changed;
+    ended.push_back("phases.1.duration=0.1");
+    TankRun until_change(parse(load_case("cases/wingtank_30.json", ended)));
+    ASSERT_TRUE(until_change.run());
+    const auto& fluid = until_change.state().fluid;
+    ASSERT_EQ(until_change.state().step, change_step);
+    ASSERT_EQ(record->pressure_at_mark.size(), fluid.size());
+    double largest = 0.0, worst = 0.0;
+    for (std::size_t i = 0; i < fluid.size(); ++i) {
+      largest = std::max(largest, std::abs(fluid.pressure[i]));
+      worst =
+          std::max(worst, std::abs(record->pressure_at_mark.at(fluid.id[i]) - fluid.pressure[i]));
+    }
+    ASSERT_GT(largest, 1000.0);
+    EXPECT_LT(worst, 1e-6 * largest);
+  }
+
+  // Stopped right after the change, with a checkpoint written at its time: that checkpoint
+  // holds the new c0's densities and continues to the same end state.
+  const auto dir = scratch_dir("ckpt_c0_change");
+  {
+    TankRun first(spec);
+    first.set_checkpoint_plan({dir, at});
+    first.run({}, change_step);
+    ASSERT_EQ(first.state().time, at);
+    ASSERT_EQ(first.state().sound_speed, 40.0);
+  }
+  TankRun second(spec);
+  second.restore(read_checkpoint(dir / "checkpoint.h5"));
+  EXPECT_EQ(second.state().step, change_step);
+  ASSERT_TRUE(second.run());
+  expect_identical_states(straight, second.state());
 }
 
 // A case that gains an analyzer between the interrupted run and its continuation: the new

@@ -82,6 +82,36 @@ TEST(Config, WrongTypeAndOutOfRangeAreNamed) {
   EXPECT_EQ(error_path(d), "/geometry/gap_fraction");
 }
 
+TEST(Config, SoundSpeedChangesWithinAPhaseResolveAndAreChecked) {
+  Json d = minimal_case();
+  d["phases"][0]["sound_speed"] = Json::parse(
+      R"({"c0": 50, "changes": [{"at": 0.04, "expected_max_speed": 2}, {"at": 0.07, "c0": 30}]})");
+  const CaseSpec spec = parse_case(d, ".");
+  const PhaseSpec& phase = spec.phases[0];
+  ASSERT_EQ(phase.sound_speed_changes.size(), 2u);
+  EXPECT_DOUBLE_EQ(phase.sound_speed_changes[0].sound_speed, 20.0);  // factor 10 x 2 m/s
+  EXPECT_EQ(spec.resolved["phases"][0]["sound_speed"]["changes"][0]["resolved_c0"], 20.0);
+  EXPECT_EQ(phase.sound_speed_at(0.0), 50.0);
+  EXPECT_EQ(phase.sound_speed_at(0.0399), 50.0);
+  EXPECT_EQ(phase.sound_speed_at(0.04), 20.0);  // a change applies from its time on
+  EXPECT_EQ(phase.sound_speed_at(0.08), 30.0);
+  EXPECT_EQ(phase.next_stop_after(0.0), 0.04);
+  EXPECT_EQ(phase.next_stop_after(0.04), 0.07);
+  EXPECT_EQ(phase.next_stop_after(0.07), 0.1);  // the phase's end
+
+  d["phases"][0]["sound_speed"]["changes"][1]["at"] = 0.03;  // before the change before it
+  EXPECT_EQ(error_path(d), "/phases/0/sound_speed/changes/1/at");
+  d["phases"][0]["sound_speed"]["changes"][1] = Json::parse(R"({"at": 0.07})");
+  EXPECT_EQ(error_path(d), "/phases/0/sound_speed/changes/1");  // neither c0 nor a speed
+  d["phases"][0]["sound_speed"]["changes"][1] = Json::parse(R"({"at": 0.07, "c00": 30})");
+  EXPECT_EQ(error_path(d), "/phases/0/sound_speed/changes/1");
+  // One past the phase's end (a shortened run) never happens.
+  d["phases"][0]["sound_speed"]["changes"][1] = Json::parse(R"({"at": 5, "c0": 30})");
+  const CaseSpec shortened = parse_case(d, ".");
+  EXPECT_EQ(shortened.phases[0].sound_speed_at(0.1), 20.0);
+  EXPECT_EQ(shortened.phases[0].next_stop_after(0.05), 0.1);
+}
+
 TEST(Config, MissingRequiredKeyIsNamed) {
   Json d = minimal_case();
   d["resolution"].erase("dx");

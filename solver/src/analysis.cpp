@@ -438,7 +438,10 @@ ExtremesTracker::Peak peak_from(const Json& j) {
           j.at("sound_speed").get<double>(), j.at("from").get<double>()};
 }
 void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
-  if (state.step_speed > p.speed) p.speed = state.step_speed, p.speed_time = state.time;
+  // The c0 the speed is measured against is the one in force then (a phase may change it).
+  if (state.step_speed > p.speed) {
+    p.speed = state.step_speed, p.speed_time = state.time, p.sound_speed = state.sound_speed;
+  }
   if (state.step_compression > p.compression) {
     p.compression = state.step_compression, p.compression_time = state.time;
   }
@@ -474,7 +477,7 @@ void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&)
              << window_min_dt_ << '\n';
   csv_.out().flush();
   window_ = Peak{};
-  window_.sound_speed = c0;
+  window_.sound_speed = state.sound_speed;
   window_min_dt_ = 0.0;
 }
 

@@ -91,6 +91,29 @@ PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
     if (sound.has("expected_max_speed")) {
       phase.expected_max_speed = sound.number("expected_max_speed", 0.0, Range::positive());
     }
+    if (sound.has("changes")) {
+      for (ConfigNode change : sound.children("changes")) {
+        PhaseSpec::SoundSpeedChange c;
+        c.at = change.required_number("at", Range::positive());
+        const double earliest =
+            phase.sound_speed_changes.empty() ? 0.0 : phase.sound_speed_changes.back().at;
+        // One at or past the phase's end never happens: a shortened run keeps the case valid.
+        if (c.at <= earliest) {
+          throw ConfigError(change.path() + "/at",
+                            "changes of c0 must come in order of time, each after " +
+                                std::to_string(earliest) + " s");
+        }
+        if (change.has("c0") == change.has("expected_max_speed")) {
+          throw ConfigError(change.path(), "give either c0 or expected_max_speed");
+        }
+        if (change.has("c0")) c.sound_speed = change.number("c0", 0.0, Range::positive());
+        if (change.has("expected_max_speed")) {
+          c.expected_max_speed = change.number("expected_max_speed", 0.0, Range::positive());
+        }
+        change.finish();
+        phase.sound_speed_changes.push_back(c);
+      }
+    }
     sound.finish();
   }
   ConfigNode motion = node.child("tank_acceleration");
@@ -108,6 +131,25 @@ PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
   node.finish();
   return phase;
 }
+
+}  // namespace
+
+double PhaseSpec::sound_speed_at(double t) const {
+  double c0 = sound_speed;
+  for (const auto& change : sound_speed_changes) {
+    if (phase_time_reached(t, change.at)) c0 = change.sound_speed;
+  }
+  return c0;
+}
+
+double PhaseSpec::next_stop_after(double t) const {
+  for (const auto& change : sound_speed_changes) {
+    if (!phase_time_reached(t, change.at) && change.at < duration) return change.at;
+  }
+  return duration;
+}
+
+namespace {
 
 TankGeometry parse_geometry(ConfigNode node, std::string& type) {
   type = node.choice("type", "box", {"box", "wing_tank", "channel"});
@@ -301,8 +343,15 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       PhaseSpec& phase = spec.phases[p];
       if (phase.expected_max_speed > 0.0) phase.sound_speed = factor * phase.expected_max_speed;
       if (phase.sound_speed <= 0.0) phase.sound_speed = spec.model.c0;
-      if (resolved_phases.is_array() && p < resolved_phases.size()) {
-        resolved_phases[p]["sound_speed"]["resolved_c0"] = phase.sound_speed;
+      const bool resolvable = resolved_phases.is_array() && p < resolved_phases.size();
+      if (resolvable) resolved_phases[p]["sound_speed"]["resolved_c0"] = phase.sound_speed;
+      for (std::size_t k = 0; k < phase.sound_speed_changes.size(); ++k) {
+        auto& change = phase.sound_speed_changes[k];
+        if (change.expected_max_speed > 0.0)
+          change.sound_speed = factor * change.expected_max_speed;
+        if (resolvable) {
+          resolved_phases[p]["sound_speed"]["changes"][k]["resolved_c0"] = change.sound_speed;
+        }
       }
     }
   }

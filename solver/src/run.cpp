@@ -68,11 +68,11 @@ BlowUpGuard<2> make_guard(const CaseSpec& spec) {
 
 }  // namespace
 
-// The case's model with the phase's sound speed.
-ModelParameters phase_model(const CaseSpec& spec, std::size_t phase_index) {
+// The case's model with the sound speed in force at time t of the phase.
+ModelParameters phase_model(const CaseSpec& spec, std::size_t phase_index, double t) {
   ModelParameters model = spec.model;
   if (phase_index < spec.phases.size() && spec.phases[phase_index].sound_speed > 0.0)
-    model.c0 = spec.phases[phase_index].sound_speed;
+    model.c0 = spec.phases[phase_index].sound_speed_at(t);
   return model;
 }
 
@@ -84,7 +84,7 @@ TankRun::TankRun(const CaseSpec& spec)
     : spec_(spec),
       segments_(skin_segments(spec.geometry)),
       scene_(describe_scene(spec)),
-      integrator_(phase_model(spec, 0), spec.time, make_guard(spec), periodic_box(spec)) {
+      integrator_(phase_model(spec, 0, 0.0), spec.time, make_guard(spec), periodic_box(spec)) {
   if (spec_.model.wall_model == WallModel::adami) {
     // Enough layers that a fluid particle at the wall sees a full kernel support.
     place_boundary_particles(spec_.geometry, spec_.model.dx,
@@ -111,7 +111,7 @@ TankRun::TankRun(const CaseSpec& spec)
 }
 
 void TankRun::use_phase_sound_speed() {
-  const ModelParameters model = phase_model(spec_, phase_index_);
+  const ModelParameters model = phase_model(spec_, phase_index_, state_.time);
   if (integrator_.eos().c0 != model.c0)
     integrator_ = Integrator<2>(model, spec_.time, make_guard(spec_), periodic_box(spec_));
   if (state_.sound_speed == model.c0) return;
@@ -285,11 +285,12 @@ void TankRun::restore(const RunSnapshot& s) {
   // would use for its next half kick.
   const PhaseSpec& phase = spec_.phases[phase_index_];
   body_force_ = phase_body_force(spec_, phase);
-  if (state_.sound_speed != phase_model(spec_, phase_index_).c0) {
+  const double c0_now = phase_model(spec_, phase_index_, state_.time).c0;
+  if (state_.sound_speed != c0_now) {
     throw CheckpointError(
         "the checkpoint's densities belong to c0 = " + std::to_string(state_.sound_speed) +
-        " m/s, this phase has c0 = " + std::to_string(phase_model(spec_, phase_index_).c0) +
-        " m/s");
+        " m/s, this phase has c0 = " + std::to_string(c0_now) +
+        " m/s at t = " + std::to_string(state_.time) + " s");
   }
   use_phase_sound_speed();
   integrator_.set_damping_time(phase.damping_time);
@@ -318,17 +319,30 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
     return r;
   };
   total_remaining = remaining_time();
-  // The ETA comes from the current phase's own pace (a gust at a higher c0 costs more per
-  // simulated second than the settle before it); phases not yet begun are costed at that pace
-  // scaled by their c0 (the time step goes as 1 / c0). Until the phase has a pace, the run's
-  // average pace stands in.
+  // The ETA comes from the pace since the current phase (or its latest change of c0) began: a
+  // gust at a higher c0 costs more per simulated second than the settle before it. What is
+  // left is costed at that pace scaled by its c0 (the time step goes as 1 / c0). Until there
+  // is a pace, the run's average pace stands in.
   std::size_t paced_phase = spec_.phases.size();
+  double paced_c0 = 0.0;
   double pace_start_time = 0.0;
   auto pace_start_wall = start;
+  // Simulated seconds times c0 from phase time t to the phase's end: what its steps cost.
+  auto c0_weighted_rest = [&](std::size_t p, double t) {
+    const PhaseSpec& phase = spec_.phases[p];
+    double sum = 0.0;
+    while (t < phase.duration) {
+      const double stop = phase.next_stop_after(t);
+      sum += (stop - t) * phase.sound_speed_at(t);
+      t = stop;
+    }
+    return sum;
+  };
   auto eta = [&](double elapsed) {
     if (phase_index_ >= spec_.phases.size()) return 0.0;
-    if (paced_phase != phase_index_) {
+    if (paced_phase != phase_index_ || paced_c0 != state_.sound_speed) {
       paced_phase = phase_index_;
+      paced_c0 = state_.sound_speed;
       pace_start_time = state_.time;
       pace_start_wall = Clock::now();
     }
@@ -339,13 +353,10 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
       return done > 0.0 ? elapsed * remaining_time() / done : 0.0;
     }
     const double pace = phase_wall / phase_done;  // wall seconds per simulated second
-    const double c0_now = spec_.phases[phase_index_].sound_speed;
-    double seconds = (spec_.phases[phase_index_].duration - state_.time) * pace;
-    for (std::size_t p = phase_index_ + 1; p < spec_.phases.size(); ++p) {
-      const double c0 = spec_.phases[p].sound_speed;
-      seconds += spec_.phases[p].duration * pace * (c0 > 0.0 && c0_now > 0.0 ? c0 / c0_now : 1.0);
-    }
-    return seconds;
+    double weighted = c0_weighted_rest(phase_index_, state_.time);
+    for (std::size_t p = phase_index_ + 1; p < spec_.phases.size(); ++p)
+      weighted += c0_weighted_rest(p, 0.0);
+    return paced_c0 > 0.0 ? weighted * pace / paced_c0 : 0.0;
   };
   auto report = [&]() {
     if (!progress) return;
@@ -384,11 +395,19 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
           break;
         }
         double dt = integrator_.stable_dt(state_);
-        const double left = phase.duration - state_.time;
-        // Take the last step of a phase exactly to its end; avoid a sliver of a step before it.
+        // Land exactly on the phase's end and on each change of c0; avoid a sliver of a step
+        // before them.
+        const double left = phase.next_stop_after(state_.time) - state_.time;
         if (dt >= left || left < 1.5 * dt) dt = dt >= left ? left : 0.5 * left;
         integrator_.step(state_, body_force_, dt);
         ++steps_run_;
+        // A change of c0 applies before anything sees the state, so that a checkpoint written
+        // at its time already holds the new c0's densities.
+        if (phase.sound_speed_at(state_.time) != state_.sound_speed) {
+          use_phase_sound_speed();
+          integrator_.set_damping_time(phase.damping_time);
+          integrator_.initialise(state_, body_force_);
+        }
         const Point2 b = body_force_.at(state_.time);
         for (auto& a : analyzers_) a->after_step(state_, b);
         notify_observers(false);
@@ -440,7 +459,11 @@ Json TankRun::summary() const {
   s["max_speed"] = state_.max_speed;
   // Speeds and compressions peak in the most violent phase, which has the highest c0.
   double highest_c0 = spec_.model.c0;
-  for (const auto& phase : spec_.phases) highest_c0 = std::max(highest_c0, phase.sound_speed);
+  for (const auto& phase : spec_.phases) {
+    highest_c0 = std::max(highest_c0, phase.sound_speed);
+    for (const auto& change : phase.sound_speed_changes)
+      highest_c0 = std::max(highest_c0, change.sound_speed);
+  }
   s["c0"] = highest_c0;
   s["neighbour_pairs_per_particle"] =
       state_.fluid.size() ? static_cast<double>(integrator_.rates().last_pair_count()) /
@@ -456,6 +479,10 @@ Json TankRun::summary() const {
                   {"c0", spec_.phases[p].sound_speed},
                   {"simulated_seconds", spec_.phases[p].duration},
                   {"fill_fraction_at_end", fill}};
+    for (const auto& change : spec_.phases[p].sound_speed_changes) {
+      if (change.at < spec_.phases[p].duration)
+        phase["c0_changes"].push_back({{"at", change.at}, {"c0", change.sound_speed}});
+    }
     // Run time of the phase: the difference of the cumulative clocks at the ends of this
     // phase and the one before (both recorded unless restored from an older checkpoint).
     const double wall_before = p ? reports_[p - 1].wall_seconds_at_end : 0.0;

@@ -162,7 +162,7 @@ class EnergyTracker final : public Analyzer {
   bool have_first_ = false;
 };
 
-// The largest fluid speed (also as a fraction of the phase's c0) and compression, and the
+// The largest fluid speed (also as a fraction of the c0 then in force) and compression, and the
 // smallest dt, over each sampling window of every phase (extremes.csv), and per phase with
 // their times in the summary: what a phase's sound_speed should be chosen from (keep the
 // speed under 0.1 c0) and where the slams are.
@@ -178,7 +178,7 @@ class ExtremesTracker final : public Analyzer {
 
   struct Peak {
     double speed = 0.0, speed_time = 0.0, compression = 0.0, compression_time = 0.0;
-    double sound_speed = 0.0;  // the phase's c0
+    double sound_speed = 0.0;  // the c0 in force at the time of the largest speed
     double from = 0.0;         // phase time it was tracked from (> 0: added on a restart)
   };
 

@@ -31,7 +31,26 @@ struct PhaseSpec {
   // lower c0 takes far fewer steps. Pressure is continuous across the change.
   double sound_speed = 0.0;
   double expected_max_speed = 0.0;  // as given: sound_speed = factor x this (0: not given)
+  // Later changes of c0 within the phase, at increasing phase times: a gust whose slams are
+  // over can run its calm tail at a far lower c0 (and far fewer steps). Pressure is continuous
+  // across each change, as across phases.
+  struct SoundSpeedChange {
+    double at = 0.0;  // phase time (s)
+    double sound_speed = 0.0;
+    double expected_max_speed = 0.0;  // as given (0: c0 given directly)
+  };
+  std::vector<SoundSpeedChange> sound_speed_changes;
+
+  // The c0 in force at phase time t: a change applies from its time on.
+  double sound_speed_at(double t) const;
+  // The first change after phase time t, or the phase's end: where a step must land.
+  double next_stop_after(double t) const;
 };
+
+// Whether phase time t has reached `mark` (the same tolerance for phase ends and c0 changes).
+inline bool phase_time_reached(double t, double mark) {
+  return t >= mark * (1.0 - 1e-12);
+}
 
 struct OutputSpec {
   double log_interval = 10.0;    // seconds of wall time between log lines when not a terminal
