@@ -128,6 +128,7 @@ void run_children(const BatchOptions& o, const fs::path& out, const std::string&
   std::printf("%s -> %s (%d at a time, %d threads each)\n", what.c_str(), out.string().c_str(),
               jobs, threads);
   const std::atomic<bool>& stop = install_stop_signal_handlers();
+  set_graceful_stop(true);  // the first signal is forwarded to the runs, which checkpoint
 
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0;

@@ -14,6 +14,7 @@
 
 #include "child_runs.hpp"
 #include "commands.hpp"
+#include "sloshsph/output_file.hpp"
 #include "sloshsph/validation.hpp"
 
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -186,7 +187,7 @@ std::string cell(double value, const char* format, const char* otherwise = "n/a"
 
 void write_csv(const fs::path& file, const std::vector<Setting>& settings,
                const std::vector<ChildRun>& runs) {
-  std::ofstream csv(file);
+  std::ostringstream csv;
   csv.precision(9);
   csv << "setting,dx,c0,skin,peak_pa,peak_time_s,wall_s,difference_pa,relative_difference,"
          "observed_order\n";
@@ -200,12 +201,13 @@ void write_csv(const fs::path& file, const std::vector<Setting>& settings,
           << (s.order.empty() ? "" : cell(s.order[k], "%.6g")) << '\n';
     }
   }
+  write_file_atomically(file, csv.str());
 }
 
 void write_markdown(const fs::path& file, const std::string& case_file, double pressures_every,
                     const std::vector<Setting>& settings, const std::vector<ChildRun>& runs,
                     std::optional<std::size_t> finest) {
-  std::ofstream md(file);
+  std::ostringstream md;
   md << "# Convergence of " << case_file << "\n\n";
   md << "Peak load: each skin's largest |mean pressure| over time in pressures.csv (sampled every "
      << pressures_every << " s). ";
@@ -302,6 +304,7 @@ void write_markdown(const fs::path& file, const std::string& case_file, double p
     for (const std::size_t i : shown) md << ' ' << cell(settings[i].peaks[k].time, "%.3f") << " |";
     md << '\n';
   }
+  write_file_atomically(file, md.str());
 }
 
 #ifdef SLOSHSPH_HAVE_VIZ

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "signals.hpp"
 
 namespace {
 
@@ -40,12 +41,16 @@ usage:
   sloshsph --help
 
 exit codes: 0 done, 1 runtime error, 2 invalid case, arguments or checkpoint, 3 blow-up (run
-  stopped), 130/143 stopped by SIGINT/SIGTERM after writing a checkpoint
+  stopped), 4 an output could not be written (disk full, file-size limit, I/O error: the
+  message names the file and the checkpoint to continue from), 129/130/143 stopped by
+  SIGHUP/SIGINT/SIGTERM (while stepping: after writing a checkpoint; a second signal, or one
+  during set-up, stops at once)
 )";
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  sloshsph::app::install_stop_signal_handlers();
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::fputs(kUsage, args.empty() ? stderr : stdout);

@@ -6,6 +6,7 @@
 #include "sloshsph/case.hpp"
 #include "sloshsph/checkpoint.hpp"
 #include "sloshsph/guard.hpp"
+#include "sloshsph/output_file.hpp"
 #include "sloshsph/run.hpp"
 
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -52,8 +53,7 @@ RunArguments parse_arguments(const std::vector<std::string>& args) {
 }
 
 void write_json(const std::filesystem::path& file, const Json& value) {
-  std::ofstream out(file);
-  out << value.dump(2) << '\n';
+  write_file_atomically(file, value.dump(2) + '\n');
 }
 
 void print_summary(const TankRun& run, const Json& summary) {
@@ -138,18 +138,50 @@ void print_summary(const TankRun& run, const Json& summary) {
   }
 }
 
-// The command line that continues an interrupted run from its checkpoint.
+// A word as a POSIX shell reads it back: as it is when plain, else in single quotes.
+std::string shell_word(const std::string& word) {
+  const bool plain = !word.empty() && word.find_first_not_of(
+                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                          "0123456789_./=:,+-@%") == std::string::npos;
+  if (plain) return word;
+  std::string quoted = "'";
+  for (const char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+// The command line that continues an interrupted run from its checkpoint, ready to paste.
 std::string continue_command(const RunArguments& a, const std::filesystem::path& out,
                              const std::filesystem::path& checkpoint) {
-  std::string line = "sloshsph run " + a.case_file + " --out " + out.string();
-  for (const auto& o : a.overrides) line += " --set " + o;
+  std::string line = "sloshsph run " + shell_word(a.case_file) + " --out " + shell_word(out);
+  for (const auto& o : a.overrides) line += " --set " + shell_word(o);
   if (a.threads > 0) line += " --threads " + std::to_string(a.threads);
-  return line + " --from " + checkpoint.string();
+  return line + " --from " + shell_word(checkpoint);
+}
+
+// Exit status of a run stopped because an output could not be written (disk full, I/O error).
+constexpr int output_error_status = 4;
+
+void report_output_error(const OutputError& e, const TankRun& run, const RunArguments& a,
+                         const std::filesystem::path& out) {
+  const CheckpointRecord& good = run.last_checkpoint_record();
+  if (good.file.empty()) {
+    std::fprintf(stderr, "error: %s; stopped at step %llu, no checkpoint written yet\n", e.what(),
+                 static_cast<unsigned long long>(run.state().step));
+    return;
+  }
+  std::fprintf(stderr,
+               "error: %s; stopped at step %llu; last good checkpoint %s (step %llu, %s t = "
+               "%.6g s); once there is room, continue with:\n  %s\n",
+               e.what(), static_cast<unsigned long long>(run.state().step),
+               good.file.string().c_str(), static_cast<unsigned long long>(good.step),
+               good.phase.c_str(), good.time, continue_command(a, out, good.file).c_str());
 }
 
 }  // namespace
 
 int run_command(const std::vector<std::string>& args) {
+  // From the start: a signal during set-up or restore stops at once (nothing to save yet).
+  const std::atomic<bool>& stop_flag = install_stop_signal_handlers();
   RunArguments arguments;
   CaseSpec spec;
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -221,17 +253,31 @@ int run_command(const std::vector<std::string>& args) {
                                                    : "end",
           run.state().time);
     }
-    if (spec.output.checkpoints) run.set_checkpoint_plan({out, spec.output.checkpoint_every});
-    run.set_stop_flag(&install_stop_signal_handlers());
+    if (spec.output.checkpoints) {
+      run.set_checkpoint_plan({out, spec.output.checkpoint_every, [](const std::string& message) {
+                                 std::fprintf(stderr, "\nwarning: %s\n", message.c_str());
+                               }});
+    }
+    run.set_stop_flag(&stop_flag);
     ProgressPrinter printer(spec.output.log_interval);
     int status = 0;
     bool finished = false;
     try {
+      set_graceful_stop(true);  // while it steps, a first signal stops it with a checkpoint
       finished = run.run([&](const ProgressInfo& info) { printer(info); });
+      set_graceful_stop(false);
     } catch (const BlowUp& e) {
+      set_graceful_stop(false);
       printer.finish();
       std::fprintf(stderr, "error: %s\n", e.what());
       status = 3;
+    } catch (const OutputError& e) {
+      set_graceful_stop(false);
+      // The histories up to the failed row are intact; a continue from the last good checkpoint
+      // cuts them back to its length and writes the rest.
+      printer.finish();
+      report_output_error(e, run, arguments, out);
+      return output_error_status;
     }
     printer.finish();
     const int signal = received_stop_signal();
@@ -239,7 +285,12 @@ int run_command(const std::vector<std::string>& args) {
     if (interrupted) status = exit_status_for_signal(signal);
     Json summary = run.summary();
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
-    write_json(out / "summary.json", summary);
+    try {
+      write_json(out / "summary.json", summary);
+    } catch (const OutputError& e) {
+      report_output_error(e, run, arguments, out);
+      return output_error_status;
+    }
     print_summary(run, summary);
 #ifdef SLOSHSPH_HAVE_VIZ
     // Also after a blow-up: the frames and histories up to it are what explains it.
@@ -263,6 +314,9 @@ int run_command(const std::vector<std::string>& args) {
       }
     }
     return status;
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return output_error_status;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -4,6 +4,7 @@
 // checkpoint continue from it, so running the same command again resumes an interrupted sweep.
 #include "child_runs.hpp"
 #include "commands.hpp"
+#include "sloshsph/output_file.hpp"
 
 #ifdef SLOSHSPH_HAVE_VIZ
 #include "sloshsph/viz/offscreen_context.hpp"
@@ -136,13 +137,14 @@ void write_outputs(const fs::path& out, const std::string& case_file,
     for (auto& row : rows_of(level)) rows.push_back(row);
   }
   {
-    std::ofstream csv(out / "sweep.csv");
+    std::ostringstream csv;
     csv.precision(9);
     csv << "fill,compartment,skin,peak_pressure_pa,time_s,compartment_fill_at_gust_start\n";
     for (const auto& r : rows) {
       csv << r.fill << ',' << r.compartment << ',' << r.skin << ',' << r.peak << ',' << r.time
           << ',' << r.fill_at_gust_start << '\n';
     }
+    write_file_atomically(out / "sweep.csv", csv.str());
   }
 #ifdef SLOSHSPH_HAVE_VIZ
   // Peak |pressure| of either skin against fill level, one curve per compartment.
@@ -176,7 +178,7 @@ void write_outputs(const fs::path& out, const std::string& case_file,
   for (const auto& r : rows) {
     if (!worst || std::abs(r.peak) > std::abs(worst->peak)) worst = &r;
   }
-  std::ofstream md(out / "sweep.md");
+  std::ostringstream md;
   md << "# Fill-level sweep of " << case_file << "\n\n";
   if (worst) {
     std::printf("worst case: fill %s, compartment %s, skin %s: peak %.1f Pa at t = %.3f s\n",
@@ -217,6 +219,7 @@ void write_outputs(const fs::path& out, const std::string& case_file,
       md << '\n';
     }
   }
+  write_file_atomically(out / "sweep.md", md.str());
 }
 
 }  // namespace

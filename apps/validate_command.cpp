@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/guard.hpp"
+#include "sloshsph/output_file.hpp"
 #include "sloshsph/run.hpp"
 #include "sloshsph/validation.hpp"
 
@@ -122,7 +123,7 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
   row.dx = dx;
   row.bound = spec.validation.bound;
   fs::create_directories(directory);
-  std::ofstream(directory / "resolved.json") << spec.resolved.dump(2) << '\n';
+  write_file_atomically(directory / "resolved.json", spec.resolved.dump(2) + '\n');
   TankRun run(spec);
   attach_case_analyzers(run, directory);
   row.particles = run.state().fluid.size();
@@ -137,7 +138,7 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
     row.stop_time = run.state().time;
   }
   const Json summary = run.summary();
-  std::ofstream(directory / "summary.json") << summary.dump(2) << '\n';
+  write_file_atomically(directory / "summary.json", summary.dump(2) + '\n');
   row.wall = summary["wall_seconds"].get<double>();
   row.max_compression = run.state().max_compression;
   row.min_dt = run.state().min_dt;
@@ -249,10 +250,10 @@ int validate_command(const std::vector<std::string>& args) {
     }
   }
 
-  std::ofstream csv(a.out / "validation.csv");
+  std::ostringstream csv;
   csv << "suite,case,dx,particles,wall_s,error,bound,status,max_compression,particles_lost,min_dt,"
          "max_kinetic_j,energy_change_j\n";
-  std::ofstream md(a.out / "validation.md");
+  std::ostringstream md;
   md << "# sloshsph validation" << (a.quick ? " (quick: coarsest resolutions)" : "") << "\n\n";
   md << "| suite | case | dx (m) | particles | wall (s) | error | observed order | status "
         "|\n|---|---|---|---|---|---|---|---|\n";
@@ -298,6 +299,8 @@ int validate_command(const std::vector<std::string>& args) {
        << r.min_dt << " s, largest kinetic energy " << r.outcome.max_kinetic
        << " J/m, energy change " << r.outcome.energy_change << " J/m\n";
   }
+  write_file_atomically(a.out / "validation.csv", csv.str());
+  write_file_atomically(a.out / "validation.md", md.str());
   bool plotted = false;  // the list printed below names only what was written
 #ifdef SLOSHSPH_HAVE_VIZ
   try {

@@ -13,6 +13,7 @@ add_library(sloshsph_solver
   src/geometry.cpp
   src/guard.cpp
   src/integrator.cpp
+  src/output_file.cpp
   src/rates.cpp
   src/run.cpp
   src/scene.cpp

@@ -29,8 +29,10 @@ endif()
 
 # The sloshsph binary end to end (sweeps, convergence studies, signals, --from).
 find_package(nlohmann_json 3 REQUIRED)
-add_executable(app_tests test_sweep.cpp test_converge.cpp)
-target_link_libraries(app_tests PRIVATE nlohmann_json::nlohmann_json sloshsph_warnings GTest::gtest_main)
+add_executable(app_tests test_sweep.cpp test_converge.cpp test_faults.cpp)
+# The solver library only to read checkpoints back (fault tests compare final states).
+target_link_libraries(app_tests PRIVATE sloshsph_solver nlohmann_json::nlohmann_json sloshsph_warnings
+                                        GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SLOSHSPH_BINARY="$<TARGET_FILE:sloshsph>")
 if(TARGET sloshsph_viz)

@@ -93,7 +93,7 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
   {
     TankRun first(spec);
     attach_case_analyzers(first, split_dir);
-    first.set_checkpoint_plan({split_dir, 0.0});
+    first.set_checkpoint_plan({split_dir, 0.0, {}});
     const std::uint64_t steps = 1000 + 7;
     first.run({}, steps);
     ASSERT_EQ(first.current_phase(), 1u) << "the checkpoint should fall in the gust";
@@ -216,7 +216,7 @@ TEST(Checkpoint, GustChangesC0AtItsTimeWithPressureContinuousAndContinuesBitIden
   const auto dir = scratch_dir("ckpt_c0_change");
   {
     TankRun first(spec);
-    first.set_checkpoint_plan({dir, at});
+    first.set_checkpoint_plan({dir, at, {}});
     first.run({}, change_step);
     ASSERT_EQ(first.state().time, at);
     ASSERT_EQ(first.state().sound_speed, 40.0);
@@ -237,7 +237,7 @@ TEST(Checkpoint, AnalyzerAddedOnContinuingStartsAtTheCheckpoint) {
   {
     TankRun first(parse(without));
     attach_case_analyzers(first, dir);
-    first.set_checkpoint_plan({dir, 0.0});
+    first.set_checkpoint_plan({dir, 0.0, {}});
     first.run({}, 1000 + 7);
     ASSERT_EQ(first.current_phase(), 1u);
     first.save_checkpoint(dir / "checkpoint.h5");
@@ -261,7 +261,7 @@ TEST(Checkpoint, RunWritesPhaseEndAndPeriodicCheckpointsAtomically) {
   const CaseSpec spec = parse(load_case("cases/wingtank_30.json", kSmallWingTank));
   const auto dir = scratch_dir("ckpt_plan");
   TankRun run(spec);
-  run.set_checkpoint_plan({dir, 0.05});
+  run.set_checkpoint_plan({dir, 0.05, {}});
   ASSERT_TRUE(run.run());
   for (const char* name : {"checkpoint.h5", "settled.h5", "final.h5"})
     EXPECT_TRUE(fs::exists(dir / name)) << name;
@@ -391,7 +391,7 @@ TEST(Checkpoint, IncompatibleCasesAreRefusedNamingWhatDiffers) {
   RunSnapshot settled, mid_gust;
   {
     TankRun run(spec);
-    run.set_checkpoint_plan({dir, 0.0});
+    run.set_checkpoint_plan({dir, 0.0, {}});
     run.run({}, 800);
     ASSERT_EQ(run.current_phase(), 1u);
     mid_gust = run.snapshot();

@@ -113,7 +113,7 @@ TEST(WingTankRun, PhaseSoundSpeedChangeKeepsPressuresContinuous) {
   settle_doc["phases"][0].erase("sound_speed");
   const CaseSpec settle_spec = testing::parse(settle_doc);
   TankRun settle(settle_spec);
-  settle.set_checkpoint_plan({dir, 0.0});
+  settle.set_checkpoint_plan({dir, 0.0, {}});
   ASSERT_TRUE(settle.run());
   const SimulationState<2> settled = settle.state();
   const double settle_c0 = settle_spec.model.c0;

@@ -18,13 +18,6 @@ bool sample_due(double time, double every, double& next) {
   return true;
 }
 
-std::ofstream open_csv(const std::filesystem::path& file) {
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
-  out.precision(9);
-  return out;
-}
-
 // Doubles go through JSON exactly: nlohmann writes the shortest text that reads back as the
 // same double.
 std::vector<double> doubles(const Json& saved, const char* key) {
@@ -36,43 +29,64 @@ std::vector<double> doubles(const Json& saved, const char* key) {
 // ---------------------------------------------------------------- CSV histories
 
 CsvHistory::CsvHistory(std::filesystem::path file, std::string header)
-    : file_(std::move(file)), header_(std::move(header)) {}
+    : file_(std::move(file)), header_(std::move(header)) {
+  row_.precision(9);
+}
 
 void CsvHistory::open_fresh() {
-  stream_ = open_csv(file_);
-  stream_ << header_ << '\n';
-  stream_.flush();
+  file_.create();
+  file_.append(header_ + '\n');
 }
 
 void CsvHistory::ensure_open() {
-  if (!stream_.is_open()) open_fresh();
+  if (!file_.is_open()) open_fresh();
 }
 
-std::ofstream& CsvHistory::out() {
+std::ostream& CsvHistory::row() {
   ensure_open();
-  return stream_;
+  return row_;
 }
 
-std::uint64_t CsvHistory::bytes() const {
-  if (!stream_.is_open()) return 0;
-  stream_.flush();
-  return static_cast<std::uint64_t>(stream_.tellp());
+void CsvHistory::end_row() {
+  row_ << '\n';
+  const std::string text = row_.str();
+  row_.str(std::string());
+  // Rows reach the file as they are written: users follow the histories while the run goes on,
+  // and validation reads them while the run object is still alive.
+  file_.append(text);
 }
 
 void CsvHistory::resume(std::uint64_t bytes) {
-  if (stream_.is_open()) stream_.close();
-  std::error_code error;
-  const auto size = std::filesystem::file_size(file_, error);
-  if (bytes == 0 || error || size < bytes) {
+  file_.close();
+  if (bytes == 0 || !std::filesystem::exists(file_.path())) {
     open_fresh();
     return;
   }
-  std::filesystem::resize_file(file_, bytes);
-  // Not ios::app: tellp() must report the length for the next checkpoint.
-  stream_.open(file_, std::ios::in | std::ios::out);
-  stream_.seekp(0, std::ios::end);
-  if (!stream_) throw std::runtime_error("cannot append to " + file_.string());
-  stream_.precision(9);
+  file_.reopen_at(bytes);
+}
+
+bool SampleClock::due(double time) {
+  return recording_ && sample_due(time, every_, next_);
+}
+
+void SampleClock::save(Json& saved) const {
+  saved["recording"] = recording_;
+  saved["next"] = next_;
+}
+
+void SampleClock::restore(const Json& saved) {
+  recording_ = saved.value("recording", true);
+  next_ = saved.at("next").get<double>();
+}
+
+void PeriodicHistory::save(Json& saved) const {
+  clock_.save(saved);
+  saved[bytes_key_] = csv_.bytes();
+}
+
+void PeriodicHistory::restore(const Json& saved) {
+  clock_.restore(saved);
+  csv_.resume(saved.at(bytes_key_).get<std::uint64_t>());
 }
 
 CompartmentTally tally_compartments(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
@@ -168,7 +182,7 @@ void SkinPressureSampler::after_step(const SimulationState<2>& state, const Poin
 
 void SkinPressureSampler::write_row(const SimulationState<2>& state) {
   const double t = state.time;
-  std::ofstream& csv = csv_.out();
+  std::ostream& csv = csv_.row();
   csv << t;
   std::vector<double> pressure(segments_.size(), 0.0);
   for (std::size_t s = 0; s < segments_.size(); ++s) {
@@ -180,8 +194,7 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
       peak_time_[s] = t;
     }
   }
-  csv << '\n';
-  csv.flush();
+  csv_.end_row();
   if (check_csv_) {
     const std::size_t c = static_cast<std::size_t>(check_compartment_);
     const double computed = pressure[2 * c + 1] - pressure[2 * c];
@@ -191,8 +204,8 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
     const double fill = compartment_fill(geometry_, c, mass, rho0_);
     min_fill_ = std::min(min_fill_, fill);
     min_share_ = std::min(min_share_, full_mass_ > 0.0 ? mass / full_mass_ : 0.0);
-    check_csv_->out() << t << ',' << computed << ',' << analytic << ',' << fill << '\n';
-    check_csv_->out().flush();
+    check_csv_->row() << t << ',' << computed << ',' << analytic << ',' << fill;
+    check_csv_->end_row();
     error2_ += (computed - analytic) * (computed - analytic);
     reference2_ += analytic * analytic;
   }
@@ -284,14 +297,15 @@ CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, dou
                                                double every, const std::filesystem::path& directory)
     : geometry_(geometry),
       rho0_(rho0),
-      every_(every),
-      cog_csv_(directory / "cog.csv",
-               [&] {
-                 std::string header = "t,x,y";
-                 for (const auto& name : geometry.compartment_names)
-                   header += "," + name + "_x," + name + "_y";
-                 return header;
-               }()),
+      cog_csv_(
+          directory / "cog.csv",
+          [&] {
+            std::string header = "t,x,y";
+            for (const auto& name : geometry.compartment_names)
+              header += "," + name + "_x," + name + "_y";
+            return header;
+          }(),
+          every, "cog_csv_bytes"),
       compartments_csv_(directory / "compartments.csv", [&] {
         std::string header = "t";
         for (const auto& name : geometry.compartment_names)
@@ -300,32 +314,27 @@ CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, dou
       }()) {}
 
 Json CentreOfGravitySampler::save_state() const {
-  return {{"recording", recording_},
-          {"next", next_},
-          {"cog_csv_bytes", cog_csv_.bytes()},
-          {"compartments_csv_bytes", compartments_csv_.bytes()}};
+  Json saved = {{"compartments_csv_bytes", compartments_csv_.bytes()}};
+  cog_csv_.save(saved);
+  return saved;
 }
 
 void CentreOfGravitySampler::restore_state(const Json& saved) {
-  recording_ = saved.at("recording").get<bool>();
-  next_ = saved.at("next").get<double>();
-  cog_csv_.resume(saved.at("cog_csv_bytes").get<std::uint64_t>());
+  cog_csv_.restore(saved);
   compartments_csv_.resume(saved.at("compartments_csv_bytes").get<std::uint64_t>());
 }
 
 void CentreOfGravitySampler::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
-  cog_csv_.ensure_open();
+  cog_csv_.begin_phase(phase.record, state.time);
   compartments_csv_.ensure_open();
-  recording_ = phase.record;
-  next_ = state.time;
 }
 
 void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!recording_ || !sample_due(state.time, every_, next_)) return;
+  if (!cog_csv_.due(state.time)) return;
   const CompartmentTally t = tally_compartments(geometry_, state.fluid);
   const Point2 cog = t.total_moment / t.total_mass;
-  std::ofstream& cog_csv = cog_csv_.out();
-  std::ofstream& compartments_csv = compartments_csv_.out();
+  std::ostream& cog_csv = cog_csv_.row();
+  std::ostream& compartments_csv = compartments_csv_.row();
   cog_csv << state.time << ',' << cog.x() << ',' << cog.y();
   compartments_csv << state.time;
   for (std::size_t c = 0; c < t.mass.size(); ++c) {
@@ -334,12 +343,8 @@ void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const P
     cog_csv << ',' << local.x() << ',' << local.y();
     compartments_csv << ',' << t.mass[c] << ',' << compartment_fill(geometry_, c, t.mass[c], rho0_);
   }
-  cog_csv << '\n';
-  compartments_csv << '\n';
-  // Flushed per row: users follow these files while the run goes on, and validation reads
-  // them while the run object is still alive.
-  cog_csv.flush();
-  compartments_csv.flush();
+  cog_csv_.end_row();
+  compartments_csv_.end_row();
 }
 
 // ---------------------------------------------------------------- surge front
@@ -366,26 +371,24 @@ double surge_front(const ParticleSet<2>& fluid, double dx) {
 
 SurgeFrontTracker::SurgeFrontTracker(double dx, double every,
                                      const std::filesystem::path& directory)
-    : dx_(dx), every_(every), csv_(directory / "front.csv", "t,front_x,column_height") {}
+    : dx_(dx), csv_(directory / "front.csv", "t,front_x,column_height", every) {}
 
 Json SurgeFrontTracker::save_state() const {
-  return {{"recording", recording_}, {"next", next_}, {"csv_bytes", csv_.bytes()}};
+  Json saved = Json::object();
+  csv_.save(saved);
+  return saved;
 }
 
 void SurgeFrontTracker::restore_state(const Json& saved) {
-  recording_ = saved.at("recording").get<bool>();
-  next_ = saved.at("next").get<double>();
-  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+  csv_.restore(saved);
 }
 
 void SurgeFrontTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
-  csv_.ensure_open();
-  recording_ = phase.record;
-  next_ = state.time;
+  csv_.begin_phase(phase.record, state.time);
 }
 
 void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!recording_ || !sample_due(state.time, every_, next_)) return;
+  if (!csv_.due(state.time)) return;
   const auto& f = state.fluid;
   double xmin = std::numeric_limits<double>::infinity();
   for (const auto& p : f.position) xmin = std::min(xmin, p.x());
@@ -393,8 +396,8 @@ void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2
   for (const auto& p : f.position) {
     if (p.x() <= xmin + 2.0 * dx_) column = std::max(column, p.y() + 0.5 * dx_);
   }
-  csv_.out() << state.time << ',' << surge_front(f, dx_) + 0.5 * dx_ << ',' << column << '\n';
-  csv_.out().flush();
+  csv_.row() << state.time << ',' << surge_front(f, dx_) + 0.5 * dx_ << ',' << column;
+  csv_.end_row();
 }
 
 // ---------------------------------------------------------------- energy
@@ -410,43 +413,39 @@ Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity) {
 
 EnergyTracker::EnergyTracker(const Point2& gravity, double every,
                              const std::filesystem::path& directory)
-    : gravity_(gravity),
-      every_(every),
-      csv_(directory / "energy.csv", "phase,t,kinetic,potential") {}
+    : gravity_(gravity), csv_(directory / "energy.csv", "phase,t,kinetic,potential", every) {}
 
 Json EnergyTracker::save_state() const {
-  return {{"phase", phase_},
-          {"next", next_},
-          {"max_kinetic", max_kinetic_},
-          {"last_kinetic", last_kinetic_},
-          {"first_total", first_total_},
-          {"last_total", last_total_},
-          {"have_first", have_first_},
-          {"csv_bytes", csv_.bytes()}};
+  Json saved = {{"phase", phase_},
+                {"max_kinetic", max_kinetic_},
+                {"last_kinetic", last_kinetic_},
+                {"first_total", first_total_},
+                {"last_total", last_total_},
+                {"have_first", have_first_}};
+  csv_.save(saved);
+  return saved;
 }
 
 void EnergyTracker::restore_state(const Json& saved) {
   phase_ = saved.at("phase").get<std::string>();
-  next_ = saved.at("next").get<double>();
   max_kinetic_ = saved.at("max_kinetic").get<double>();
   last_kinetic_ = saved.at("last_kinetic").get<double>();
   first_total_ = saved.at("first_total").get<double>();
   last_total_ = saved.at("last_total").get<double>();
   have_first_ = saved.at("have_first").get<bool>();
-  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+  csv_.restore(saved);
 }
 
 void EnergyTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
-  csv_.ensure_open();
+  csv_.begin_phase(true, state.time);  // every phase
   phase_ = phase.name;
-  next_ = state.time;
 }
 
 void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!sample_due(state.time, every_, next_)) return;
+  if (!csv_.due(state.time)) return;
   const Energy e = fluid_energy(state.fluid, gravity_);
-  csv_.out() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential << '\n';
-  csv_.out().flush();
+  csv_.row() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential;
+  csv_.end_row();
   max_kinetic_ = std::max(max_kinetic_, e.kinetic);
   last_kinetic_ = e.kinetic;
   if (!have_first_) first_total_ = e.kinetic + e.potential, have_first_ = true;
@@ -488,13 +487,12 @@ void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
 
 ExtremesTracker::ExtremesTracker(double every, const std::filesystem::path& directory)
     : every_(every),
-      csv_(directory / "extremes.csv",
-           "phase,t,max_speed,max_speed_over_c0,max_compression,min_dt") {}
+      csv_(directory / "extremes.csv", "phase,t,max_speed,max_speed_over_c0,max_compression,min_dt",
+           every) {}
 
 void ExtremesTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
-  csv_.ensure_open();
+  csv_.begin_phase(true, state.time + every_);  // every phase, each window's end
   phase_ = phase.name;
-  next_ = state.time + every_;
   window_ = Peak{};
   window_.sound_speed = state.sound_speed;
   window_min_dt_ = 0.0;
@@ -508,12 +506,12 @@ void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&)
   raise_peak(window_, state);
   raise_peak(phases_.back().second, state);
   window_min_dt_ = window_min_dt_ > 0.0 ? std::min(window_min_dt_, state.dt) : state.dt;
-  if (!sample_due(state.time, every_, next_)) return;
+  if (!csv_.due(state.time)) return;
   const double c0 = window_.sound_speed;
-  csv_.out() << phase_ << ',' << state.time << ',' << window_.speed << ','
+  csv_.row() << phase_ << ',' << state.time << ',' << window_.speed << ','
              << (c0 > 0.0 ? window_.speed / c0 : 0.0) << ',' << window_.compression << ','
-             << window_min_dt_ << '\n';
-  csv_.out().flush();
+             << window_min_dt_;
+  csv_.end_row();
   window_ = Peak{};
   window_.sound_speed = state.sound_speed;
   window_min_dt_ = 0.0;
@@ -548,23 +546,22 @@ Json ExtremesTracker::save_state() const {
   Json phases = Json::array();
   for (const auto& [name, peak] : phases_)
     phases.push_back({{"name", name}, {"peak", peak_json(peak)}});
-  return {{"phase", phase_},
-          {"next", next_},
-          {"window", peak_json(window_)},
-          {"window_min_dt", window_min_dt_},
-          {"phases", phases},
-          {"csv_bytes", csv_.bytes()}};
+  Json saved = {{"phase", phase_},
+                {"window", peak_json(window_)},
+                {"window_min_dt", window_min_dt_},
+                {"phases", phases}};
+  csv_.save(saved);
+  return saved;
 }
 
 void ExtremesTracker::restore_state(const Json& saved) {
   phase_ = saved.at("phase").get<std::string>();
-  next_ = saved.at("next").get<double>();
   window_ = peak_from(saved.at("window"));
   window_min_dt_ = saved.at("window_min_dt").get<double>();
   phases_.clear();
   for (const auto& p : saved.at("phases"))
     phases_.push_back({p.at("name").get<std::string>(), peak_from(p.at("peak"))});
-  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+  csv_.restore(saved);
 }
 
 // ---------------------------------------------------------------- pressure probes
@@ -603,12 +600,14 @@ PressureProbes::PressureProbes(const TankGeometry& geometry, const ModelParamete
       support_(model.support()),
       box_(box),
       probes_(std::move(probes)),
-      every_(every),
-      csv_(directory / "probes.csv", [&] {
-        std::string header = "t";
-        for (const auto& p : probes_) header += "," + p.name;
-        return header;
-      }()) {
+      csv_(
+          directory / "probes.csv",
+          [&] {
+            std::string header = "t";
+            for (const auto& p : probes_) header += "," + p.name;
+            return header;
+          }(),
+          every) {
   cells_.set_periodic(box_);
   for (const auto& p : probes_) {
     share_.push_back(visible_kernel_share(geometry_, box_, kernel_, support_, p.position));
@@ -650,15 +649,13 @@ std::vector<ProbeReading> PressureProbes::read(const ParticleSet<2>& fluid) {
 }
 
 void PressureProbes::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
-  csv_.ensure_open();
-  recording_ = phase.record;
-  next_ = state.time;
+  csv_.begin_phase(phase.record, state.time);
 }
 
 void PressureProbes::after_step(const SimulationState<2>& state, const Point2&) {
-  if (!recording_ || !sample_due(state.time, every_, next_)) return;
+  if (!csv_.due(state.time)) return;
   const std::vector<ProbeReading> readings = read(state.fluid);
-  std::ofstream& csv = csv_.out();
+  std::ostream& csv = csv_.row();
   csv << state.time;
   for (std::size_t k = 0; k < readings.size(); ++k) {
     const double p = readings[k].pressure;
@@ -666,8 +663,7 @@ void PressureProbes::after_step(const SimulationState<2>& state, const Point2&) 
     if (readings[k].wet) ++wet_samples_[k];
     if (std::abs(p) > std::abs(peak_[k])) peak_[k] = p, peak_time_[k] = state.time;
   }
-  csv << '\n';
-  csv.flush();
+  csv_.end_row();
   ++samples_;
 }
 
@@ -685,27 +681,31 @@ void PressureProbes::summarise(Json& summary) const {
 Json PressureProbes::save_state() const {
   std::vector<std::string> names;
   for (const auto& p : probes_) names.push_back(p.name);
-  return {{"names", names},          {"recording", recording_},     {"next", next_},
-          {"samples", samples_},     {"wet_samples", wet_samples_}, {"peak", peak_},
-          {"peak_time", peak_time_}, {"csv_bytes", csv_.bytes()}};
+  Json saved = {{"names", names},
+                {"samples", samples_},
+                {"wet_samples", wet_samples_},
+                {"peak", peak_},
+                {"peak_time", peak_time_}};
+  csv_.save(saved);
+  return saved;
 }
 
 void PressureProbes::restore_state(const Json& saved) {
-  recording_ = saved.at("recording").get<bool>();
-  next_ = saved.at("next").get<double>();
   std::vector<std::string> names;
   for (const auto& p : probes_) names.push_back(p.name);
   // Other probes than the checkpoint's (e.g. added for the gust after a settle): their history
   // starts here, in a fresh file.
   if (saved.at("names").get<std::vector<std::string>>() != names) {
-    csv_.resume(0);
+    Json fresh = saved;
+    fresh["csv_bytes"] = 0;
+    csv_.restore(fresh);
     return;
   }
   samples_ = saved.at("samples").get<std::uint64_t>();
   wet_samples_ = saved.at("wet_samples").get<std::vector<std::uint64_t>>();
   peak_ = doubles(saved, "peak");
   peak_time_ = doubles(saved, "peak_time");
-  csv_.resume(saved.at("csv_bytes").get<std::uint64_t>());
+  csv_.restore(saved);
 }
 
 // ---------------------------------------------------------------- hydrostatic profile
@@ -763,7 +763,8 @@ PressureProfile::PressureProfile(const TankGeometry& geometry, double rho0, doub
 void PressureProfile::end_phase(const SimulationState<2>& state) {
   const auto bins =
       pressure_profile(geometry_, state.fluid, rho0_, gravity_, h_, bins_, state.sound_speed);
-  std::ofstream out = open_csv(file_);
+  std::ostringstream out;
+  out.precision(9);
   out << "y,pressure,hydrostatic,particles\n";
   worst_deviation_ = 0.0;
   for (const auto& b : bins) {
@@ -772,6 +773,7 @@ void PressureProfile::end_phase(const SimulationState<2>& state) {
     worst_deviation_ =
         std::max(worst_deviation_, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
   }
+  write_file_atomically(file_, out.str());
 }
 
 void PressureProfile::summarise(Json& summary) const {

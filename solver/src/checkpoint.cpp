@@ -8,12 +8,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <set>
 #include <sstream>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 namespace sloshsph {
 namespace {
@@ -23,16 +25,29 @@ constexpr const char* kFormatName = "sloshsph-checkpoint";
 // ------------------------------------------------------------------ HDF5 plumbing
 
 // The HDF5 error stack of the last failed call, as one line for an exception message.
+// One line from HDF5's error stack: the system's reason where a system call failed (e.g. "No
+// space left on device"), otherwise the outermost and innermost entries.
 std::string hdf5_error_text() {
-  std::string text;
+  std::vector<std::string> entries;
   auto walk = [](unsigned, const H5E_error2_t* error, void* data) -> herr_t {
-    auto& out = *static_cast<std::string*>(data);
-    if (error->desc && *error->desc) out += std::string(out.empty() ? "" : "; ") + error->desc;
+    if (error->desc && *error->desc)
+      static_cast<std::vector<std::string>*>(data)->push_back(error->desc);
     return 0;
   };
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walk, &text);
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walk, &entries);
   H5Eclear2(H5E_DEFAULT);
-  return text.empty() ? "unknown HDF5 error" : text;
+  if (entries.empty()) return "unknown HDF5 error";
+  // A failed system call: HDF5 quotes the system's message inside a long description.
+  const std::string quoted = "error message = '";
+  for (const std::string& entry : entries) {
+    const auto at = entry.find(quoted);
+    if (at == std::string::npos) continue;
+    const auto begin = at + quoted.size();
+    return entry.substr(begin, entry.find('\'', begin) - begin);
+  }
+  const std::string& innermost = entries.back();
+  return entries.size() == 1 ? innermost
+                             : entries.front() + "; " + innermost.substr(0, innermost.find('\n'));
 }
 
 // Closes an HDF5 identifier with the matching close function when it goes out of scope.
@@ -459,11 +474,15 @@ Json reports_json(const std::vector<PhaseReport>& reports) {
   return out;
 }
 
+// fsync, so that a checkpoint that was renamed into place is on the disk; CheckpointError
+// naming the file and the system's reason when it fails.
 void sync_file(const std::filesystem::path& path, int flags) {
   const int fd = ::open(path.c_str(), flags);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
+  int error = fd < 0 ? errno : 0;
+  if (fd >= 0 && ::fsync(fd) != 0) error = errno;
+  if (fd >= 0) ::close(fd);
+  if (error != 0)
+    throw CheckpointError("cannot sync " + path.string() + ": " + std::strerror(error));
 }
 
 // Lines describing where two JSON values differ, with JSON paths.

@@ -193,20 +193,39 @@ void TankRun::end_phase() {
   checkpoint_phase_end(report.name);
 }
 
-void TankRun::checkpoint_to(const std::string& file_name) {
-  if (checkpoint_plan_.directory.empty()) return;
-  last_checkpoint_ = checkpoint_plan_.directory / file_name;
-  save_checkpoint(last_checkpoint_);
+bool TankRun::checkpoint_to(const std::string& file_name) {
+  if (checkpoint_plan_.directory.empty()) return false;
+  const std::filesystem::path file = checkpoint_plan_.directory / file_name;
+  try {
+    save_checkpoint(file);
+  } catch (const std::exception& e) {
+    ++checkpoint_failures_;
+    if (checkpoint_plan_.warn) {
+      const CheckpointRecord& good = last_checkpoint_;
+      char where[160] = "none was written before";
+      if (!good.file.empty())
+        std::snprintf(where, sizeof where, "the last good one is %s (step %llu, %s t = %.6g s)",
+                      good.file.string().c_str(), static_cast<unsigned long long>(good.step),
+                      good.phase.c_str(), good.time);
+      checkpoint_plan_.warn("checkpoint not written, the run goes on: " + std::string(e.what()) +
+                            "; " + where);
+    }
+    return false;
+  }
+  last_checkpoint_ = {file, state_.step,
+                      phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end",
+                      state_.time};
+  return true;
 }
 
 void TankRun::checkpoint_phase_end(const std::string& finished_phase) {
   if (checkpoint_plan_.directory.empty()) return;
   // checkpoint.h5 is always the newest state, so that an interrupted run resumes from it.
-  checkpoint_to("checkpoint.h5");
-  const std::filesystem::path newest = last_checkpoint_;
+  const bool newest_written = checkpoint_to("checkpoint.h5");
+  const CheckpointRecord newest = last_checkpoint_;
   if (finished_phase == "settle") checkpoint_to("settled.h5");
   if (phase_index_ == spec_.phases.size()) checkpoint_to("final.h5");
-  if (last_checkpoint_ != newest) last_checkpoint_ = newest;
+  if (newest_written) last_checkpoint_ = newest;
 }
 
 RunSnapshot TankRun::snapshot() const {
@@ -505,6 +524,7 @@ Json TankRun::summary() const {
     phases.push_back(phase);
   }
   s["phases"] = phases;
+  if (checkpoint_failures_ > 0) s["checkpoint_failures"] = checkpoint_failures_;
   for (const auto& a : analyzers_) a->summarise(s);
   return s;
 }

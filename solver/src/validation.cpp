@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "sloshsph/eos.hpp"
+#include "sloshsph/output_file.hpp"
 #include "sloshsph/scene.hpp"
 
 namespace sloshsph {
@@ -391,13 +392,14 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     const int bins = std::max(1, static_cast<int>(std::lround(d / spec.model.dx)));
     const auto profile = poiseuille_profile(fluid, lower.y(), d, bins, t, force, nu);
     out.error = nu > 0.0 ? poiseuille_error(profile) : kNaN;
-    std::ofstream csv(directory / "poiseuille.csv");
+    std::ostringstream csv;
     csv << "y,particles,u,u_reference\n";
     csv.precision(10);
     for (const auto& b : profile) {
       if (b.count > 0)
         csv << b.y << ',' << b.count << ',' << b.velocity << ',' << b.reference << '\n';
     }
+    write_file_atomically(directory / "poiseuille.csv", csv.str());
     const double centre = poiseuille_velocity(0.5 * d, t, force, nu, d);
     out.detail = format(
         "relative L2 of u_x in rows across the plates against the start-up series "
@@ -442,13 +444,14 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     const double rate = taylor_green_decay_rate(nu, length);
     const TaylorGreenDecay decay = taylor_green_decay(t, kinetic, rate);
     out.error = decay.error;
-    std::ofstream csv(directory / "taylor_green.csv");
+    std::ostringstream csv;
     csv << "t,kinetic_ratio,reference\n";
     csv.precision(10);
     for (std::size_t i = 0; i < t.size(); ++i) {
       csv << t[i] << ',' << kinetic[i] / kinetic[0] << ',' << std::exp(-rate * (t[i] - t[0]))
           << '\n';
     }
+    write_file_atomically(directory / "taylor_green.csv", csv.str());
     const double amplitude = spec.fill.taylor_green ? spec.fill.taylor_green->amplitude : 0.0;
     out.detail =
         format(

@@ -10,6 +10,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "checked_write.hpp"
+
 namespace sloshsph::viz {
 
 Image read_png(const std::filesystem::path& file) {
@@ -56,8 +58,7 @@ void write_png(const Image& image, const std::filesystem::path& file) {
   }
   vtkNew<vtkPNGWriter> writer;
   writer->SetInputData(data);
-  writer->SetFileName(file.string().c_str());
-  writer->Write();
+  write_checked(writer.GetPointer(), file);
 }
 
 ImageDifference compare_images(const Image& a, const Image& b, int pixel_tolerance) {

@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "checked_write.hpp"
+
 namespace sloshsph::viz {
 
 struct OffscreenContext::Impl {
@@ -155,8 +157,7 @@ Image OffscreenContext::capture() {
 }
 
 void OffscreenContext::write_png(const std::filesystem::path& file) {
-  impl_->png_writer->SetFileName(file.string().c_str());
-  impl_->png_writer->Write();
+  write_checked(impl_->png_writer.GetPointer(), file);
 }
 
 vtkRenderWindow* OffscreenContext::window() {

@@ -18,8 +18,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <sstream>
 #include <stdexcept>
+
+#include "checked_write.hpp"
 
 namespace sloshsph::viz {
 
@@ -36,8 +38,7 @@ void configure(vtkXMLUnstructuredGridWriter* writer, Compressor compressor) {
 }
 
 void write_or_throw(vtkXMLUnstructuredGridWriter* writer, const std::filesystem::path& file) {
-  writer->SetFileName(file.string().c_str());
-  if (writer->Write() != 1) throw std::runtime_error("could not write " + file.string());
+  write_checked(writer, file);
 }
 }  // namespace
 
@@ -189,26 +190,20 @@ std::string xml_escaped(const std::string& text) {
 }  // namespace
 
 void PvdIndex::write(const std::filesystem::path& file) const {
-  auto temporary = file;
-  temporary += ".tmp";
-  {
-    std::ofstream out(temporary);
-    if (!out) throw std::runtime_error("could not write " + temporary.string());
-    out << "<?xml version=\"1.0\"?>\n"
-           "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-           "  <Collection>\n";
-    char time[32], phase_time[32];
-    for (const Entry& e : entries_) {
-      std::snprintf(time, sizeof time, "%.9g", e.time);
-      std::snprintf(phase_time, sizeof phase_time, "%.9g", e.phase_time);
-      out << "    <DataSet timestep=\"" << time << "\" group=\"\" part=\"0\" file=\""
-          << xml_escaped(e.file) << "\" phase=\"" << xml_escaped(e.phase) << "\" phase_time=\""
-          << phase_time << "\"/>\n";
-    }
-    out << "  </Collection>\n</VTKFile>\n";
-    if (!out.flush()) throw std::runtime_error("could not write " + temporary.string());
+  std::ostringstream out;
+  out << "<?xml version=\"1.0\"?>\n"
+         "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+         "  <Collection>\n";
+  char time[32], phase_time[32];
+  for (const Entry& e : entries_) {
+    std::snprintf(time, sizeof time, "%.9g", e.time);
+    std::snprintf(phase_time, sizeof phase_time, "%.9g", e.phase_time);
+    out << "    <DataSet timestep=\"" << time << "\" group=\"\" part=\"0\" file=\""
+        << xml_escaped(e.file) << "\" phase=\"" << xml_escaped(e.phase) << "\" phase_time=\""
+        << phase_time << "\"/>\n";
   }
-  std::filesystem::rename(temporary, file);
+  out << "  </Collection>\n</VTKFile>\n";
+  write_file_atomically(file, out.str());
 }
 
 }  // namespace sloshsph::viz

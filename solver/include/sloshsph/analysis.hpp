@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/config.hpp"
 #include "sloshsph/kernels.hpp"
+#include "sloshsph/output_file.hpp"
 #include "sloshsph/periodic.hpp"
 #include "sloshsph/scene.hpp"
 #include "sloshsph/state.hpp"
@@ -38,25 +40,76 @@ class Analyzer {
   virtual void restore_state(const Json& /*saved*/) {}
 };
 
-// A CSV history that a restarted run continues. It is opened (fresh, with its header) when
-// the first phase begins, or by resume(), which cuts the file back to the length it had at the
-// checkpoint so that rows written after it (by the run that was interrupted) are not repeated.
+// A CSV history that a restarted run continues. It is created (with its header) when the first
+// phase begins, or by resume(), which cuts the file back to the length it had at the checkpoint
+// so that rows written after it (by the run that was interrupted) are not repeated. Each row is
+// formatted in memory (9 significant digits) and appended in one checked write (output_file.hpp):
+// a failed write throws OutputError, and bytes() counts only what reached the file.
 class CsvHistory {
  public:
   CsvHistory(std::filesystem::path file, std::string header);
   void ensure_open();
-  std::ofstream& out();
-  // Bytes written so far (0 if never opened); flushes.
-  std::uint64_t bytes() const;
-  // Starts afresh if the file is missing or shorter than bytes (e.g. a new output folder).
+  // The row being formatted; end_row() ends it with a newline and appends it.
+  std::ostream& row();
+  void end_row();
+  // Bytes written so far (0 if never opened).
+  std::uint64_t bytes() const { return file_.bytes(); }
+  // Continues after `bytes` (the checkpoint's length): afresh when the file is missing or bytes is
+  // 0 (e.g. a new output folder); an OutputError when the file is shorter (rows were lost).
   void resume(std::uint64_t bytes);
 
  private:
   void open_fresh();
 
-  std::filesystem::path file_;
+  AppendOnlyFile file_;
   std::string header_;
-  mutable std::ofstream stream_;
+  std::ostringstream row_;
+};
+
+// When a periodic analyzer samples: at the first step at or after every `every` seconds, from
+// the time given at each phase's start, in the phases it records. Saved in checkpoints as
+// "recording" and "next".
+class SampleClock {
+ public:
+  explicit SampleClock(double every) : every_(every) {}
+  void begin_phase(bool recording, double first_sample_time) {
+    recording_ = recording;
+    next_ = first_sample_time;
+  }
+  // True once per sample; a long step may skip a sample, it never repeats one.
+  bool due(double time);
+  bool recording() const { return recording_; }
+  void save(Json& saved) const;
+  // Checkpoints of analyzers that sampled in every phase carry no "recording".
+  void restore(const Json& saved);
+
+ private:
+  double every_;
+  double next_ = 0.0;
+  bool recording_ = false;
+};
+
+// A CSV history sampled by a SampleClock: what every periodic writer shares. Its state in a
+// checkpoint: the clock's keys and the file's length under `bytes_key`.
+class PeriodicHistory {
+ public:
+  PeriodicHistory(std::filesystem::path file, std::string header, double every,
+                  std::string bytes_key = "csv_bytes")
+      : csv_(std::move(file), std::move(header)), clock_(every), bytes_key_(std::move(bytes_key)) {}
+  void begin_phase(bool recording, double first_sample_time) {
+    csv_.ensure_open();
+    clock_.begin_phase(recording, first_sample_time);
+  }
+  bool due(double time) { return clock_.due(time); }
+  std::ostream& row() { return csv_.row(); }
+  void end_row() { csv_.end_row(); }
+  void save(Json& saved) const;
+  void restore(const Json& saved);
+
+ private:
+  CsvHistory csv_;
+  SampleClock clock_;
+  std::string bytes_key_;
 };
 
 // Fluid mass, and mass-weighted position sums, per compartment by current position.
@@ -140,10 +193,8 @@ class CentreOfGravitySampler final : public Analyzer {
  private:
   const TankGeometry& geometry_;
   double rho0_;
-  double every_;
-  CsvHistory cog_csv_, compartments_csv_;
-  bool recording_ = false;
-  double next_ = 0.0;
+  PeriodicHistory cog_csv_;
+  CsvHistory compartments_csv_;  // sampled with cog.csv
 };
 
 // Surge front of a dam break: the largest x of the fluid, and the column height at the
@@ -159,10 +210,7 @@ class SurgeFrontTracker final : public Analyzer {
 
  private:
   double dx_;
-  double every_;
-  CsvHistory csv_;
-  bool recording_ = false;
-  double next_ = 0.0;
+  PeriodicHistory csv_;
 };
 
 // Kinetic and potential energy of the fluid in the tank frame (energy.csv).
@@ -178,10 +226,8 @@ class EnergyTracker final : public Analyzer {
 
  private:
   Point2 gravity_;
-  double every_;
-  CsvHistory csv_;
+  PeriodicHistory csv_;
   std::string phase_;
-  double next_ = 0.0;
   double max_kinetic_ = 0.0, last_kinetic_ = 0.0;
   double first_total_ = 0.0, last_total_ = 0.0;
   bool have_first_ = false;
@@ -209,9 +255,8 @@ class ExtremesTracker final : public Analyzer {
 
  private:
   double every_;
-  CsvHistory csv_;
+  PeriodicHistory csv_;
   std::string phase_;
-  double next_ = 0.0;
   Peak window_;
   double window_min_dt_ = 0.0;
   std::vector<std::pair<std::string, Peak>> phases_;  // in phase order, the current one last
@@ -259,11 +304,8 @@ class PressureProbes final : public Analyzer {
   std::vector<ProbeSpec> probes_;
   std::vector<double> share_;
   std::vector<char> near_rib_;  // whether a rib reaches into the probe's support
-  double every_;
-  CsvHistory csv_;
+  PeriodicHistory csv_;
   CellList<2> cells_;
-  bool recording_ = false;
-  double next_ = 0.0;
   std::uint64_t samples_ = 0;
   std::vector<std::uint64_t> wet_samples_;
   std::vector<double> peak_, peak_time_;

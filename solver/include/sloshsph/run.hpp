@@ -34,9 +34,21 @@ using ProgressCallback = std::function<void(const ProgressInfo&)>;
 // checkpoint.h5, and also settled.h5 after a phase named "settle" and final.h5 after the last;
 // every `every` seconds of simulated time (0: never) and when stopped by the stop flag it
 // writes checkpoint.h5.
+// A checkpoint that cannot be written (full disk, I/O error) does not stop the run: the previous
+// one stays (checkpoints are written beside it and renamed), `warn` gets one line saying why and
+// which checkpoint a continue would start from, and the summary counts the failures.
 struct CheckpointPlan {
   std::filesystem::path directory;  // empty: no checkpoints
   double every = 0.0;
+  std::function<void(const std::string&)> warn;
+};
+
+// The newest checkpoint a run has written: what a continue starts from.
+struct CheckpointRecord {
+  std::filesystem::path file;  // empty if none yet
+  std::uint64_t step = 0;
+  std::string phase;
+  double time = 0.0;  // on the phase clock
 };
 
 class TankRun {
@@ -70,8 +82,10 @@ class TankRun {
   // first: their saved state is applied to those attached now. Throws CheckpointError listing
   // every way in which the checkpoint's case is incompatible with this one.
   void restore(const RunSnapshot& snapshot);
-  // The checkpoint file last written by run() (empty if none yet).
-  const std::filesystem::path& last_checkpoint() const { return last_checkpoint_; }
+  // The checkpoint file last written by run() (empty if none yet), and where it stands.
+  const std::filesystem::path& last_checkpoint() const { return last_checkpoint_.file; }
+  const CheckpointRecord& last_checkpoint_record() const { return last_checkpoint_; }
+  std::uint64_t checkpoint_failures() const { return checkpoint_failures_; }
 
   FrameState frame_state() const;
   // steps, wall time, particle-steps per second, compression, per-phase reports, analyzers.
@@ -86,7 +100,8 @@ class TankRun {
   void use_phase_sound_speed();
   void end_phase();
   void notify_observers(bool force);
-  void checkpoint_to(const std::string& file_name);
+  // Writes the named checkpoint; false (and a warning) when it could not be written.
+  bool checkpoint_to(const std::string& file_name);
   void checkpoint_phase_end(const std::string& finished_phase);
   // Wall time of the whole run so far, the run() in progress included.
   double elapsed_wall_seconds() const;
@@ -108,7 +123,8 @@ class TankRun {
   bool observers_begun_ = false;
   CheckpointPlan checkpoint_plan_;
   double next_checkpoint_time_ = 0.0;
-  std::filesystem::path last_checkpoint_;
+  CheckpointRecord last_checkpoint_;
+  std::uint64_t checkpoint_failures_ = 0;
   std::optional<std::chrono::steady_clock::time_point> run_started_;  // set while run() runs
 };
 
