@@ -84,6 +84,7 @@ int bench_command(const std::vector<std::string>& args) {
     // The benchmark writes nothing: a case's frames, VTU and plots are passed over.
     spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path(),
                       pass_over_in_situ_output());
+    check_resources(spec, available_memory_bytes());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -196,6 +196,8 @@ int run_command(const std::vector<std::string>& args) {
     hook = [&](ConfigNode& output) { viz_plan = viz::OutputPlan::parse(output); };
 #endif
     spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path(), hook);
+    // Before anything is placed: a case that cannot fit is refused at once.
+    check_resources(spec, available_memory_bytes());
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -116,6 +116,7 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
     }
   }
   const CaseSpec spec = parse_case(d, file.parent_path());
+  check_resources(spec, available_memory_bytes());
   Row row;
   row.suite = spec.validation.suite;
   row.name = spec.name;

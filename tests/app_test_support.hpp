@@ -1,6 +1,7 @@
 #pragma once
 // Helpers for the tests that run the sloshsph binary as a user does and read what it wrote.
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -59,10 +60,16 @@ inline Result run_binary(const std::vector<std::string>& args, const fs::path& l
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, file_text(log)};
 }
 
-// Starts the binary in the background with its stdout and stderr going to log.
-inline pid_t start_binary(const std::vector<std::string>& args, const fs::path& log) {
+// Starts the binary in the background with its stdout and stderr going to log and, if
+// file_size_limit > 0, that limit on the size of every file it writes (RLIMIT_FSIZE).
+inline pid_t start_binary(const std::vector<std::string>& args, const fs::path& log,
+                          rlim_t file_size_limit = 0) {
   const pid_t pid = fork();
   if (pid == 0) {
+    if (file_size_limit > 0) {
+      const rlimit limit{file_size_limit, file_size_limit};
+      setrlimit(RLIMIT_FSIZE, &limit);
+    }
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, STDOUT_FILENO);
     dup2(fd, STDERR_FILENO);

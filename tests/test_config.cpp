@@ -18,9 +18,9 @@ Json minimal_case() {
   })");
 }
 
-std::string error_path(const Json& document) {
+std::string error_path(const Json& document, const std::filesystem::path& case_dir = ".") {
   try {
-    parse_case(document, ".");
+    parse_case(document, case_dir);
   } catch (const ConfigError& e) {
     return e.path();
   }
@@ -214,7 +214,58 @@ TEST(Config, ErrorMessageSaysWhatWasExpected) {
     parse_case(d, ".");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("[0.5, 3]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("[1, 3]"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, NullIsRefusedNamingItsKeyAndSetNullTakesTheKeyOut) {
+  Json d = minimal_case();
+  d["resolution"]["h_over_dx"] = nullptr;
+  EXPECT_EQ(error_path(d), "/resolution/h_over_dx");
+  try {
+    parse_case(d, ".");
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("null is not a value"), std::string::npos) << e.what();
+  }
+  apply_override(d, "resolution.h_over_dx=null");
+  EXPECT_FALSE(d["resolution"].contains("h_over_dx"));
+  EXPECT_EQ(error_path(d), "");
+  EXPECT_THROW(apply_override(d, "fill.blocks.0=null"), ConfigError);
+}
+
+TEST(Config, SmoothingLengthsThatLeaveTooFewNeighboursAreRefused) {
+  for (const double h_over_dx : {0.5, 0.9}) {
+    Json d = minimal_case();
+    d["resolution"]["h_over_dx"] = h_over_dx;
+    EXPECT_EQ(error_path(d), "/resolution/h_over_dx") << h_over_dx;
+  }
+  Json d = minimal_case();
+  d["resolution"]["h_over_dx"] = 1.0;
+  EXPECT_EQ(error_path(d), "");
+}
+
+// An acceleration table's columns are read by their header names, and a header that does not
+// name exactly t, a_span and a_normal (e.g. a file written for another tool) is refused.
+TEST(Config, AccelerationTableColumnsAreReadByNameAndABadHeaderIsRefused) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "sloshsph_config_tables";
+  std::filesystem::create_directories(dir);
+  auto case_with_table = [&](const std::string& text) {
+    std::ofstream(dir / "table.csv") << text;
+    Json d = minimal_case();
+    d["phases"][0]["tank_acceleration"] = {{"table", "table.csv"}};
+    return d;
+  };
+  // Swapped columns, named: a_normal is the second column here.
+  const CaseSpec spec =
+      parse_case(case_with_table("t, a_normal, a_span\n0, 5, 1\n1, 7, 3\n"), dir);
+  EXPECT_DOUBLE_EQ(spec.phases[0].normal->value(0.5), 6.0);
+  EXPECT_DOUBLE_EQ(spec.phases[0].span->value(0.5), 2.0);
+  for (const char* bad : {"time,span,normal\n0,1,2\n", "t,a_span\n0,1\n",
+                          "t,a_span,a_normal,extra\n0,1,2,3\n", "0,1,2\n1,2,3\n",
+                          "t,a_span,a_normal\n0,1,x\n", "t,a_span,a_normal\n0,1,2,3\n",
+                          "t,a_span,a_normal\n0,1,nan\n", "t,t,a_normal\n0,1,2\n"}) {
+    EXPECT_EQ(error_path(case_with_table(bad), dir), "/phases/0/tank_acceleration/table") << bad;
   }
 }
 

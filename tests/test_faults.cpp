@@ -2,7 +2,6 @@
 // from the newest checkpoint, and a file-size limit hit mid-run. Neither may lose or repeat a
 // row of any history, nor change the final state by a bit.
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 
 #include <csignal>
 #include <random>
@@ -32,27 +31,6 @@ std::vector<std::string> tiny_run(const fs::path& out, double every = 0.005) {
           "--set",     "phases.1.duration=0.25",
           "--set",     "output=" + output.dump(),
           "--out",     out.string()};
-}
-
-// Starts the binary with its output to log and, if limit_bytes > 0, a file-size limit.
-pid_t start_limited(const std::vector<std::string>& args, const fs::path& log, rlim_t limit_bytes) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (limit_bytes > 0) {
-      const rlimit limit{limit_bytes, limit_bytes};
-      setrlimit(RLIMIT_FSIZE, &limit);
-    }
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    ::close(fd);
-    std::vector<char*> argv = {const_cast<char*>(kBinary.c_str())};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kBinary.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
 }
 
 // What must come out the same: every history, and the final state bit for bit.
@@ -94,7 +72,7 @@ TEST(FaultInjection, KillNineAtFiftyMomentsThenContinuingLosesAndRepeatsNoRow) {
       const bool resume = fs::exists(out / "checkpoint.h5");
       if (resume) args.insert(args.end(), {"--from", (out / "checkpoint.h5").string()});
       const fs::path log = out / ("log_" + std::to_string(attempt));
-      const pid_t pid = start_limited(args, log, 0);
+      const pid_t pid = start_binary(args, log, 0);
       ASSERT_GT(pid, 0);
       const double wait = kills < 50 ? moment(random) : 1e9;
       const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
@@ -145,7 +123,7 @@ TEST(FaultInjection, AFileSizeLimitStopsTheRunNamingTheFileAndAContinueCompletes
   const rlim_t limit = static_cast<rlim_t>((checkpoint + largest_history) / 2);
 
   const fs::path out = scratch_dir("fsize_limited");
-  const pid_t pid = start_limited(tiny_run(out, every), out / "log", limit);
+  const pid_t pid = start_binary(tiny_run(out, every), out / "log", limit);
   const int status = wait_for_exit(pid);
   const std::string message = file_text(out / "log");
   EXPECT_EQ(status, 4) << message;
@@ -183,8 +161,8 @@ TEST(FaultInjection, AFailedCheckpointWarnsKeepsTheLastGoodOneAndTheRunFinishes)
   const std::uintmax_t checkpoint = fs::file_size(straight / "final.h5");
   ASSERT_LT(largest_history + 4096, checkpoint) << "the case's checkpoints are too small";
   const fs::path out = scratch_dir("ckpt_limited");
-  const pid_t pid = start_limited(tiny_run(out, every), out / "log",
-                                  static_cast<rlim_t>((checkpoint + largest_history) / 2));
+  const pid_t pid = start_binary(tiny_run(out, every), out / "log",
+                                 static_cast<rlim_t>((checkpoint + largest_history) / 2));
   const int status = wait_for_exit(pid);
   const std::string message = file_text(out / "log");
   EXPECT_EQ(status, 0) << message;
@@ -197,9 +175,48 @@ TEST(FaultInjection, AFailedCheckpointWarnsKeepsTheLastGoodOneAndTheRunFinishes)
   EXPECT_FALSE(fs::exists(out / "checkpoint.h5"));
 }
 
+TEST(Resources, ACaseThatCannotFitIsRefusedAtOnceWithItsEstimate) {
+  const fs::path out = scratch_dir("oversize");
+  const auto started = std::chrono::steady_clock::now();
+  const Result r = run_binary({"run", std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_80.json",
+                               "--set", "resolution.dx=1e-4", "--out", out.string()},
+                              out.parent_path() / "oversize.log");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_LT(seconds, 1.0) << r.output;
+  EXPECT_NE(r.output.find("/resolution/dx: needs about"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("GiB available"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "resolved.json"));
+  // Past the index types: refused whatever the memory.
+  const Result huge =
+      run_binary({"run", std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_80.json", "--set",
+                  "resolution.dx=1e-7", "--out", out.string()},
+                 out.parent_path() / "oversize2.log");
+  EXPECT_EQ(huge.status, 2) << huge.output;
+  EXPECT_NE(huge.output.find("2^31"), std::string::npos) << huge.output;
+}
+
+// Whether the process has installed a handler for the signal (SigCgt in /proc/PID/status),
+// polled for up to ten seconds.
+bool catches_signal_soon(pid_t pid, int signal) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind("SigCgt:", 0) != 0) continue;
+      const unsigned long long caught = std::stoull(line.substr(7), nullptr, 16);
+      if (caught & (1ULL << (signal - 1))) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  return false;
+}
+
 TEST(Signals, SighupWhileSteppingStopsWithACheckpointLikeSigterm) {
   const fs::path out = scratch_dir("sighup");
-  const pid_t pid = start_limited(tiny_run(out), out / "log", 0);
+  const pid_t pid = start_binary(tiny_run(out), out / "log", 0);
   ASSERT_TRUE(wait_for_text(out / "log", "[gust")) << file_text(out / "log");
   kill(pid, SIGHUP);
   const int status = wait_for_exit(pid);
@@ -212,13 +229,15 @@ TEST(Signals, SighupWhileSteppingStopsWithACheckpointLikeSigterm) {
 }
 
 TEST(Signals, SigintDuringSetUpStopsAtOnceWithTheShellsStatus) {
-  // A large fill (about 570,000 particles) takes seconds to place: the signal lands in set-up.
+  // A large fill (about 575,000 particles) takes a good part of a second to place.
   const fs::path out = scratch_dir("sigint_setup");
-  const pid_t pid = start_limited(
+  const pid_t pid = start_binary(
       {"run", std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_80.json", "--threads", "1",
        "--set", "resolution.dx=0.0025", "--set", "output={}", "--out", out.string()},
       out / "log", 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // As soon as the process catches SIGINT (its first act in main), well before the set-up's
+  // placing of the fill ends.
+  ASSERT_TRUE(catches_signal_soon(pid, SIGINT));
   const auto sent = std::chrono::steady_clock::now();
   kill(pid, SIGINT);
   const int status = wait_for_exit(pid);

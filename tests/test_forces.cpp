@@ -267,5 +267,39 @@ TEST(Guard, NamesStepParticleAndQuantity) {
   EXPECT_THROW(guard.check(s), BlowUp);
 }
 
+// A particle flung far away, or a NaN position, is a named blow-up from the step that made it,
+// before any cell list is sized by the particles' bounding box (which would allocate a grid of
+// 1e13 cells, or fail on the NaN).
+TEST(Guard, AParticleFlungFarOrANaNPositionStopsTheStepBeforeAnyGridIsBuilt) {
+  for (const bool nan_position : {false, true}) {
+    SimulationState<2> s = random_block(5);
+    BlowUpGuard<2> guard;
+    guard.rho0 = 1000.0;
+    guard.max_density_deviation = 1.0;
+    guard.max_density_deficit = 1.0;
+    guard.domain_lower = Vec<2>(-10.0, -10.0);
+    guard.domain_upper = Vec<2>(10.0, 10.0);
+    Integrator<2> integrator(test_model(), TimeStepControl{}, guard);
+    integrator.initialise(s, BodyForce<2>{});
+    const double dt = integrator.stable_dt(s);
+    // The next drift takes one particle to 1e7 m (or to NaN).
+    s.fluid.velocity[3] = nan_position ? Vec<2>(std::nan(""), 0.0) : Vec<2>(1e7 / dt, 0.0);
+    const std::string id = "id " + std::to_string(s.fluid.id[3]) + " ";
+    try {
+      integrator.step(s, BodyForce<2>{}, dt);
+      FAIL() << "expected a blow-up";
+    } catch (const BlowUp& e) {
+      EXPECT_EQ(e.quantity(), nan_position ? "non_finite" : "domain") << e.what();
+      EXPECT_NE(std::string(e.what()).find(id), std::string::npos) << e.what();
+    }
+  }
+  // The cell list's own backstop, for callers without a guard.
+  CellList<2> cells;
+  std::vector<Vec<2>> far = {Vec<2>(0.0, 0.0), Vec<2>(1e9, 1e9)};
+  EXPECT_THROW(cells.build(far, 0.01), std::length_error);
+  far[1] = Vec<2>(std::nan(""), 0.0);
+  EXPECT_THROW(cells.build(far, 0.01), std::domain_error);
+}
+
 }  // namespace
 }  // namespace sloshsph

@@ -13,6 +13,29 @@
 namespace sloshsph {
 namespace {
 
+// The estimate a case is checked against before anything is placed follows the particles the
+// scene then places (both wall models, a fraction fill and a block fill).
+TEST(Resources, TheEstimateFollowsThePlacedParticles) {
+  struct Case {
+    const char* file;
+    std::vector<std::string> overrides;
+  };
+  for (const Case& c : {Case{"cases/wingtank_80.json", {"resolution.dx=0.02"}},
+                        Case{"cases/wingtank_30.json", {"resolution.dx=0.02"}},
+                        Case{"cases/wingtank_30.json",
+                             {"resolution.dx=0.02", "walls={\"model\": \"adami\"}"}},
+                        Case{"cases/dam_break.json", {}}}) {
+    const CaseSpec spec = testing::parse(testing::load_case(c.file, c.overrides));
+    const ResourceEstimate e = estimate_resources(spec);
+    const TankRun run(spec);
+    const double fluid = static_cast<double>(run.state().fluid.size());
+    const double walls =
+        static_cast<double>(run.state().walls.size() + run.state().boundary.size());
+    EXPECT_NEAR(e.fluid_particles / fluid, 1.0, 0.1) << c.file << " " << fluid;
+    EXPECT_NEAR(e.wall_particles / walls, 1.0, 0.35) << c.file << " " << walls;
+  }
+}
+
 TEST(WingTankRun, ReducedTankSurvivesTheGustWithFinitePressuresAndMass) {
   const CaseSpec spec = testing::parse(
       testing::load_case("cases/wingtank_30.json",

@@ -1,8 +1,10 @@
 #include "sloshsph/case.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -45,30 +47,66 @@ SignalWithPeak parse_signal(ConfigNode node) {
   return out;
 }
 
-// CSV with a header naming t, a_span, a_normal (m/s^2); linearly interpolated.
+// The comma-separated fields of a CSV line, spaces around each trimmed.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> fields;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    std::string field = line.substr(start, comma == std::string::npos ? comma : comma - start);
+    const auto first = field.find_first_not_of(" \t\r"), last = field.find_last_not_of(" \t\r");
+    fields.push_back(first == std::string::npos ? "" : field.substr(first, last - first + 1));
+    if (comma == std::string::npos) return fields;
+    start = comma + 1;
+  }
+}
+
+// CSV whose header names the columns t, a_span and a_normal (m/s^2), in any order, and nothing
+// else: a file with other or swapped names is refused, not read in the wrong order. Linearly
+// interpolated.
 void read_acceleration_table(const std::filesystem::path& file, const std::string& json_path,
                              PhaseSpec& phase) {
   std::ifstream in(file);
   if (!in) throw ConfigError(json_path, "cannot open acceleration table " + file.string());
   std::string line;
   std::getline(in, line);
+  const std::vector<std::string> header = csv_fields(line);
+  const std::array<std::string, 3> names = {"t", "a_span", "a_normal"};
+  std::array<std::size_t, 3> column{};
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto found = std::find(header.begin(), header.end(), names[k]);
+    column[k] = static_cast<std::size_t>(found - header.begin());
+    if (found == header.end() || std::count(header.begin(), header.end(), names[k]) != 1 ||
+        header.size() != names.size()) {
+      throw ConfigError(json_path, file.string() +
+                                       ": the header must name the columns t, a_span and a_normal "
+                                       "(m/s^2), got \"" +
+                                       line + "\"");
+    }
+  }
   std::vector<double> t, span, normal;
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
-    if (line.empty()) continue;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream s(line);
-    double a, b, c;
-    if (!(s >> a >> b >> c)) {
-      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) +
-                                       ": expected t,a_span,a_normal");
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::vector<std::string> fields = csv_fields(line);
+    std::array<double, 3> value{};
+    bool ok = fields.size() == names.size();
+    for (std::size_t k = 0; ok && k < names.size(); ++k) {
+      const std::string& text = fields[column[k]];
+      char* end = nullptr;
+      value[k] = std::strtod(text.c_str(), &end);
+      ok = !text.empty() && end == text.c_str() + text.size() && std::isfinite(value[k]);
     }
-    if (!t.empty() && a <= t.back()) {
+    if (!ok) {
+      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) +
+                                       ": expected three finite numbers, got \"" + line + "\"");
+    }
+    if (!t.empty() && value[0] <= t.back()) {
       throw ConfigError(json_path,
                         file.string() + " row " + std::to_string(row) + ": times must increase");
     }
-    t.push_back(a), span.push_back(b), normal.push_back(c);
+    t.push_back(value[0]), span.push_back(value[1]), normal.push_back(value[2]);
   }
   if (t.empty()) throw ConfigError(json_path, file.string() + " has no rows");
   double peak = 0.0;
@@ -413,7 +451,9 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
 
   ConfigNode resolution = root.child("resolution");
   spec.model.dx = resolution.required_number("dx", Range::positive());
-  const double h_over_dx = resolution.number("h_over_dx", 1.3, Range::closed(0.5, 3.0));
+  // At h = dx the support 2h holds 8 lattice neighbours (20 at the default 1.3); below it the
+  // kernel sums lose their consistency, and at h <= dx / 2 a particle has no neighbour at all.
+  const double h_over_dx = resolution.number("h_over_dx", 1.3, Range::closed(1.0, 3.0));
   spec.model.h = h_over_dx * spec.model.dx;
   const std::string kernel =
       resolution.choice("kernel", "cubic_spline", {"cubic_spline", "wendland_c2"});

@@ -443,25 +443,46 @@ void read_particles(const Reader& r, const std::string& name, ParticleSet<2>& se
 
 // ------------------------------------------------------------------ run state
 
-struct ScalarSpec {
-  const char* name;
-  const char* units;
-};
+// Every scalar of /run, once: its attribute name and the field it is written from and read
+// into. Writing, the checksum and reading all walk this list (in this order, which is the
+// checksum's), so a field cannot be added to one of them and missed by another.
+template <class Snapshot, class Visit>
+void visit_run_scalars(Snapshot& s, Visit&& visit) {
+  visit("time", s.state.time);
+  visit("step", s.state.step);
+  visit("dt", s.state.dt);
+  visit("max_compression", s.state.max_compression);
+  visit("min_dt", s.state.min_dt);
+  visit("max_speed", s.state.max_speed);
+  visit("sound_speed", s.state.sound_speed);
+  visit("phase_index", s.phase_index);
+  visit("phase_started", s.phase_started);
+  visit("next_checkpoint_time", s.next_checkpoint_time);
+  visit("wall_seconds", s.wall_seconds);
+  visit("steps_run", s.steps_run);
+  visit("phase_name", s.phase_name);
+}
+
+// How a scalar field is stored: bool as a byte, size_t as 64 bits, numbers as they are.
+template <class T>
+auto stored_value(const T& value) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return static_cast<std::uint8_t>(value);
+  } else if constexpr (std::is_same_v<T, std::size_t>) {
+    return static_cast<std::uint64_t>(value);
+  } else {
+    return value;
+  }
+}
 
 void add_scalars_to_checksum(const RunSnapshot& s, ContentChecksum& sum) {
-  sum.add_value(s.state.time);
-  sum.add_value(s.state.step);
-  sum.add_value(s.state.dt);
-  sum.add_value(s.state.max_compression);
-  sum.add_value(s.state.min_dt);
-  sum.add_value(s.state.max_speed);
-  sum.add_value(s.state.sound_speed);
-  sum.add_value(static_cast<std::uint64_t>(s.phase_index));
-  sum.add_value(static_cast<std::uint8_t>(s.phase_started));
-  sum.add_value(s.next_checkpoint_time);
-  sum.add_value(s.wall_seconds);
-  sum.add_value(s.steps_run);
-  sum.add_text(s.phase_name);
+  visit_run_scalars(s, [&](const char*, const auto& value) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::string>) {
+      sum.add_text(value);
+    } else {
+      sum.add_value(stored_value(value));
+    }
+  });
 }
 
 Json reports_json(const std::vector<PhaseReport>& reports) {
@@ -546,20 +567,14 @@ void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snap
 
     Handle run = w.group("run");
     const hid_t g = run.get();
-    w.attribute(g, "time", snapshot.state.time);
+    visit_run_scalars(snapshot, [&](const char* name, const auto& value) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::string>) {
+        w.text_attribute(g, name, value);
+      } else {
+        w.attribute(g, name, stored_value(value));
+      }
+    });
     w.text_attribute(g, "time_units", "s (phase clock)");
-    w.attribute(g, "step", static_cast<std::uint64_t>(snapshot.state.step));
-    w.attribute(g, "dt", snapshot.state.dt);
-    w.attribute(g, "max_compression", snapshot.state.max_compression);
-    w.attribute(g, "min_dt", snapshot.state.min_dt);
-    w.attribute(g, "max_speed", snapshot.state.max_speed);
-    w.attribute(g, "sound_speed", snapshot.state.sound_speed);
-    w.attribute(g, "phase_index", static_cast<std::uint64_t>(snapshot.phase_index));
-    w.attribute(g, "phase_started", static_cast<std::uint8_t>(snapshot.phase_started));
-    w.text_attribute(g, "phase_name", snapshot.phase_name);
-    w.attribute(g, "next_checkpoint_time", snapshot.next_checkpoint_time);
-    w.attribute(g, "wall_seconds", snapshot.wall_seconds);
-    w.attribute(g, "steps_run", snapshot.steps_run);
     add_scalars_to_checksum(snapshot, sum);
 
     const std::string reports = reports_json(snapshot.reports).dump();
@@ -648,19 +663,15 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
 
   Handle run = r.group("run");
   const hid_t g = run.get();
-  s.state.time = r.attribute<double>(g, "time", "/run");
-  s.state.step = r.attribute<std::uint64_t>(g, "step", "/run");
-  s.state.dt = r.attribute<double>(g, "dt", "/run");
-  s.state.max_compression = r.attribute<double>(g, "max_compression", "/run");
-  s.state.min_dt = r.attribute<double>(g, "min_dt", "/run");
-  s.state.max_speed = r.attribute<double>(g, "max_speed", "/run");
-  s.state.sound_speed = r.attribute<double>(g, "sound_speed", "/run");
-  s.phase_index = static_cast<std::size_t>(r.attribute<std::uint64_t>(g, "phase_index", "/run"));
-  s.phase_started = r.attribute<std::uint8_t>(g, "phase_started", "/run") != 0;
-  s.phase_name = r.text_attribute(g, "phase_name", "/run");
-  s.next_checkpoint_time = r.attribute<double>(g, "next_checkpoint_time", "/run");
-  s.wall_seconds = r.attribute<double>(g, "wall_seconds", "/run");
-  s.steps_run = r.attribute<std::uint64_t>(g, "steps_run", "/run");
+  visit_run_scalars(s, [&](const char* name, auto& value) {
+    using Field = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<Field, std::string>) {
+      value = r.text_attribute(g, name, "/run");
+    } else {
+      using Stored = decltype(stored_value(value));
+      value = static_cast<Field>(r.attribute<Stored>(g, name, "/run"));
+    }
+  });
   add_scalars_to_checksum(s, sum);
 
   const std::string reports_text = r.text(g, "run", "phase_reports");

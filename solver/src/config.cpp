@@ -43,7 +43,9 @@ bool ConfigNode::has(const std::string& key) const {
 const Json* ConfigNode::lookup(const std::string& key) {
   used_.insert(key);
   auto it = source_.find(key);
-  if (it == source_.end() || it->is_null()) return nullptr;
+  if (it == source_.end()) return nullptr;
+  // A null would otherwise read as "the default" without a word; leaving the key out says so.
+  if (it->is_null()) fail(key, "null is not a value: leave the key out for its default");
   return &*it;
 }
 
@@ -220,7 +222,8 @@ void apply_override(Json& document, const std::string& assignment) {
     value = text;
   }
   Json* node = &document;
-  std::string json_path;
+  Json* parent = nullptr;
+  std::string json_path, last_part;
   std::size_t start = 0;
   while (true) {
     const auto dot = path.find('.', start);
@@ -236,13 +239,21 @@ void apply_override(Json& document, const std::string& assignment) {
         throw ConfigError(json_path, "expected a list index");
       }
       if (index >= node->size()) throw ConfigError(json_path, "list index out of range");
+      parent = node;
       node = &(*node)[index];
     } else {
       if (!node->is_object()) *node = Json::object();
+      parent = node;
       node = &(*node)[part];
     }
+    last_part = part;
     if (dot == std::string::npos) break;
     start = dot + 1;
+  }
+  if (value.is_null()) {  // --set key=null takes the key out: its default applies
+    if (!parent->is_object()) throw ConfigError(json_path, "null cannot replace a list element");
+    parent->erase(last_part);
+    return;
   }
   *node = value;
 }

@@ -79,6 +79,7 @@ template <int Dim>
 void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force) {
   if (box_.any()) wrap_positions(state.fluid);
   update_pressure(state.fluid);
+  guard_.check_positions(state);
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
   boundary_.index(state.boundary);
@@ -161,12 +162,14 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   drift(state.fluid, dt);
   state.time += dt;
   state.step += 1;
+  guard_.check_positions(state);  // before any grid is sized by the positions
   update_neighbours(state);
   if (model_.shifting) {
     // delta+-SPH shifting on the drifted positions, then the pair list and corrections anew.
     rates_.shift_positions(state.fluid, dt);
     if (box_.any()) wrap_positions(state.fluid);
     update_pressure(state.fluid);
+    guard_.check_positions(state);
     update_neighbours(state);
   }
   const Vec<Dim> b = body_force.at(state.time);

@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace sloshsph {
 namespace {
@@ -131,6 +134,12 @@ void TankRun::use_phase_sound_speed() {
   state_.sound_speed = model.c0;
 }
 
+void TankRun::prepare_integrator(const PhaseSpec& phase) {
+  use_phase_sound_speed();
+  integrator_.set_damping_time(phase.damping_time);
+  integrator_.initialise(state_, body_force_);
+}
+
 FrameState TankRun::frame_state() const {
   FrameState f;
   f.time = state_.time;
@@ -162,9 +171,7 @@ void TankRun::notify_observers(bool force) {
 void TankRun::begin_phase() {
   const PhaseSpec& phase = spec_.phases[phase_index_];
   body_force_ = phase_body_force(spec_, phase);
-  use_phase_sound_speed();
-  integrator_.set_damping_time(phase.damping_time);
-  integrator_.initialise(state_, body_force_);
+  prepare_integrator(phase);
   for (auto& a : analyzers_) a->begin_phase(phase, state_);
   for (auto& o : observers_) o.trigger.restore(state_.time, 0);
   next_checkpoint_time_ = state_.time + checkpoint_plan_.every;
@@ -220,12 +227,12 @@ bool TankRun::checkpoint_to(const std::string& file_name) {
 
 void TankRun::checkpoint_phase_end(const std::string& finished_phase) {
   if (checkpoint_plan_.directory.empty()) return;
-  // checkpoint.h5 is always the newest state, so that an interrupted run resumes from it.
-  const bool newest_written = checkpoint_to("checkpoint.h5");
-  const CheckpointRecord newest = last_checkpoint_;
+  // The named files first, checkpoint.h5 (the newest state, which a continue starts from) last:
+  // a run killed between the writes then continues from before the phase end and writes the
+  // named files again, where the other order would continue past them and never write them.
   if (finished_phase == "settle") checkpoint_to("settled.h5");
   if (phase_index_ == spec_.phases.size()) checkpoint_to("final.h5");
-  if (newest_written) last_checkpoint_ = newest;
+  checkpoint_to("checkpoint.h5");
 }
 
 RunSnapshot TankRun::snapshot() const {
@@ -314,10 +321,8 @@ void TankRun::restore(const RunSnapshot& s) {
         " m/s, this phase has c0 = " + std::to_string(c0_now) +
         " m/s at t = " + std::to_string(state_.time) + " s");
   }
-  use_phase_sound_speed();
-  integrator_.set_damping_time(phase.damping_time);
   SimulationState<2> carried = state_;
-  integrator_.initialise(state_, body_force_);
+  prepare_integrator(phase);
   if (state_.fluid.id != carried.fluid.id) {
     throw std::logic_error("restore: rebuilding the neighbour grid reordered the particles");
   }
@@ -425,11 +430,7 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
         ++steps_run_;
         // A change of c0 applies before anything sees the state, so that a checkpoint written
         // at its time already holds the new c0's densities.
-        if (phase.sound_speed_at(state_.time) != state_.sound_speed) {
-          use_phase_sound_speed();
-          integrator_.set_damping_time(phase.damping_time);
-          integrator_.initialise(state_, body_force_);
-        }
+        if (phase.sound_speed_at(state_.time) != state_.sound_speed) prepare_integrator(phase);
         const Point2 b = body_force_.at(state_.time);
         for (auto& a : analyzers_) a->after_step(state_, b);
         notify_observers(false);
@@ -527,6 +528,81 @@ Json TankRun::summary() const {
   if (checkpoint_failures_ > 0) s["checkpoint_failures"] = checkpoint_failures_;
   for (const auto& a : analyzers_) a->summarise(s);
   return s;
+}
+
+ResourceEstimate estimate_resources(const CaseSpec& spec) {
+  const TankGeometry& g = spec.geometry;
+  const double dx = spec.model.dx;
+  double filled_area = 0.0;
+  if (spec.fill.fraction) {
+    filled_area = *spec.fill.fraction * g.area();
+  } else {
+    Point2 lower, upper;
+    g.bounds(lower, upper);
+    for (const Block& b : spec.fill.blocks) {
+      const Point2 low = b.lower.cwiseMax(lower), high = b.upper.cwiseMin(upper);
+      if ((high.array() > low.array()).all()) filled_area += (high - low).prod();
+    }
+  }
+  double outline_length = 0.0, rib_length = 0.0;
+  for (std::size_t e = 0; e < g.outline.size(); ++e) {
+    if (g.is_wall_edge(e))
+      outline_length += (g.outline[(e + 1) % g.outline.size()] - g.outline[e]).norm();
+  }
+  for (const Polyline2& rib : g.ribs) {
+    for (std::size_t k = 1; k < rib.size(); ++k) rib_length += (rib[k] - rib[k - 1]).norm();
+  }
+  // Lennard-Jones walls are lines of particles wall_spacing apart; dummy boundary particles
+  // (Adami) fill the support behind the outline on the fluid's lattice (the ribs stay lines).
+  const bool adami = spec.model.wall_model == WallModel::adami;
+  const double outline_particles = adami
+                                       ? outline_length / dx * std::ceil(spec.model.support() / dx)
+                                       : outline_length / spec.wall_spacing;
+  ResourceEstimate e;
+  e.fluid_particles = filled_area / (dx * dx);
+  e.wall_particles = outline_particles + rib_length / spec.wall_spacing;
+  e.bytes = 1300.0 * e.fluid_particles + 400.0 * e.wall_particles;
+  return e;
+}
+
+double available_memory_bytes() {
+  double available = 0.0;
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kib = 0.0;
+  std::string unit;
+  while (meminfo >> key >> kib >> unit) {
+    if (key == "MemAvailable:") available = kib * 1024.0;
+  }
+  std::ifstream limit_file("/sys/fs/cgroup/memory.max"),
+      usage_file("/sys/fs/cgroup/memory.current");
+  std::string limit_text;
+  double usage = 0.0;
+  if (limit_file >> limit_text && limit_text != "max" && usage_file >> usage) {
+    const double room = std::stod(limit_text) - usage;
+    if (available == 0.0 || room < available) available = std::max(room, 0.0);
+  }
+  return available;
+}
+
+void check_resources(const CaseSpec& spec, double available_bytes) {
+  const ResourceEstimate e = estimate_resources(spec);
+  const double gib = 1024.0 * 1024.0 * 1024.0;
+  char text[320];
+  std::snprintf(text, sizeof text, "needs about %.3g fluid and %.3g wall particles, about %.3g GiB",
+                e.fluid_particles, e.wall_particles, e.bytes / gib);
+  constexpr double index_limit = 2147483648.0;  // 2^31: Index and the pieces' int counts
+  if (e.fluid_particles + e.wall_particles >= index_limit) {
+    throw ConfigError("/resolution/dx", std::string(text) +
+                                            "; the index types hold at most 2^31 "
+                                            "particles: use a larger dx");
+  }
+  if (available_bytes > 0.0 && e.bytes > available_bytes) {
+    char room[96];
+    std::snprintf(room, sizeof room, "; this machine has %.3g GiB available: use a larger dx",
+                  available_bytes / gib);
+    throw ConfigError("/resolution/dx", std::string(text) + room);
+  }
 }
 
 void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory) {

@@ -10,6 +10,8 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "sloshsph/periodic.hpp"
@@ -148,18 +150,35 @@ class CellList {
     std::array<double, Dim> lo, hi;
     lo.fill(0.0);
     hi.fill(0.0);
+    bool finite = true;
     if (n > 0) {
       // min and max are exact, so the parallel reduction is the same for any thread count.
       for (int d = 0; d < Dim; ++d) {
         double low = points[0][d], high = points[0][d];
-#pragma omp parallel for schedule(static) reduction(min : low) reduction(max : high)
+#pragma omp parallel for schedule(static) reduction(min : low) reduction(max : high) \
+    reduction(&& : finite)
         for (std::size_t i = 0; i < n; ++i) {
           low = std::min(low, points[i][d]);
           high = std::max(high, points[i][d]);
+          finite = finite && std::isfinite(points[i][d]);
         }
         lo[d] = low;
         hi[d] = high;
       }
+    }
+    if (!finite) throw std::domain_error("cell list: a point has a non-finite coordinate");
+    // A backstop behind the blow-up guard's position check: a dense grid over points flung far
+    // apart would take more memory than the points themselves by orders of magnitude.
+    double cells = 1.0;
+    for (int d = 0; d < Dim; ++d) {
+      if (!(periodic_ && box_.is_periodic(d))) cells *= (hi[d] - lo[d]) * inverse_cell_size_ + 1.0;
+    }
+    const double most = 64.0 * static_cast<double>(n) + double(1 << 22);
+    if (cells > most) {
+      throw std::length_error("cell list: the points span " + std::to_string(cells) + " cells of " +
+                              std::to_string(cell_size_) + " m, over " + std::to_string(most) +
+                              " for " + std::to_string(n) +
+                              " points: some are far from the others");
     }
     for (int d = 0; d < Dim; ++d) {
       origin_[d] = lo[d];

@@ -39,6 +39,17 @@ struct BlowUpGuard {
 
   // Throws BlowUp; also updates state.max_compression.
   void check(SimulationState<Dim>& state) const;
+  // Positions only (finite, inside the domain): what the cell lists need, checked before they
+  // are built, so that a particle flung far or a NaN position is a named blow-up, never a grid
+  // of gigabytes over the particles' bounding box.
+  void check_positions(const SimulationState<Dim>& state) const;
+
+ private:
+  bool inside(const Vec<Dim>& x) const {
+    return (x.array() >= domain_lower.array()).all() && (x.array() <= domain_upper.array()).all();
+  }
+  // The first offender in particle order (a reproducible message); returns if there is none.
+  void throw_first_offender(const SimulationState<Dim>& state, bool positions_only) const;
 };
 
 extern template struct BlowUpGuard<2>;

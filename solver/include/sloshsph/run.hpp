@@ -98,6 +98,10 @@ class TankRun {
   void begin_phase();
   // Gives the integrator the current phase's c0 and re-expresses the fluid's densities in it.
   void use_phase_sound_speed();
+  // The one place a phase's integrator is set up: its c0 at the current time (densities
+  // re-expressed on a change), its damping, and its grids and rates on the state. A phase's
+  // start, a change of c0 within it and a restore all go through here.
+  void prepare_integrator(const PhaseSpec& phase);
   void end_phase();
   void notify_observers(bool force);
   // Writes the named checkpoint; false (and a warning) when it could not be written.
@@ -135,6 +139,26 @@ inline constexpr const char* observer_state_prefix = "observer:";
 void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory);
 
 BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase);
+
+// Particles and memory a case needs, from its geometry and spacing before anything is placed:
+// the filled area over dx^2, the walls' length over their spacing times their layers, and the
+// measured resident memory per particle (bench/README.md: about 750 B per fluid particle in the
+// solver, 1,270 B in the full binary; the estimate takes 1,300 B, and 400 B per wall particle).
+struct ResourceEstimate {
+  double fluid_particles = 0.0;
+  double wall_particles = 0.0;
+  double bytes = 0.0;
+};
+ResourceEstimate estimate_resources(const CaseSpec& spec);
+
+// The memory this process can have: MemAvailable, or the cgroup's limit less its usage when
+// that is smaller. 0 when neither can be read.
+double available_memory_bytes();
+
+// Refuses (ConfigError at /resolution/dx) a case that cannot fit: more particles than the
+// index types hold (2^31), or more memory than available_memory_bytes() (when known):
+// "needs about N fluid and M wall particles, about X GiB; this machine has Y GiB available".
+void check_resources(const CaseSpec& spec, double available_bytes);
 
 // The density deficit at whose pressure a change of c0 clamps tension (reexpressed_density):
 // half the guard's expansion bound, so that a clamped particle has room before the guard.
