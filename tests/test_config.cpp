@@ -257,14 +257,13 @@ TEST(Config, AccelerationTableColumnsAreReadByNameAndABadHeaderIsRefused) {
     return d;
   };
   // Swapped columns, named: a_normal is the second column here.
-  const CaseSpec spec =
-      parse_case(case_with_table("t, a_normal, a_span\n0, 5, 1\n1, 7, 3\n"), dir);
+  const CaseSpec spec = parse_case(case_with_table("t, a_normal, a_span\n0, 5, 1\n1, 7, 3\n"), dir);
   EXPECT_DOUBLE_EQ(spec.phases[0].normal->value(0.5), 6.0);
   EXPECT_DOUBLE_EQ(spec.phases[0].span->value(0.5), 2.0);
-  for (const char* bad : {"time,span,normal\n0,1,2\n", "t,a_span\n0,1\n",
-                          "t,a_span,a_normal,extra\n0,1,2,3\n", "0,1,2\n1,2,3\n",
-                          "t,a_span,a_normal\n0,1,x\n", "t,a_span,a_normal\n0,1,2,3\n",
-                          "t,a_span,a_normal\n0,1,nan\n", "t,t,a_normal\n0,1,2\n"}) {
+  for (const char* bad :
+       {"time,span,normal\n0,1,2\n", "t,a_span\n0,1\n", "t,a_span,a_normal,extra\n0,1,2,3\n",
+        "0,1,2\n1,2,3\n", "t,a_span,a_normal\n0,1,x\n", "t,a_span,a_normal\n0,1,2,3\n",
+        "t,a_span,a_normal\n0,1,nan\n", "t,t,a_normal\n0,1,2\n"}) {
     EXPECT_EQ(error_path(case_with_table(bad), dir), "/phases/0/tank_acceleration/table") << bad;
   }
 }

@@ -20,11 +20,11 @@ TEST(Resources, TheEstimateFollowsThePlacedParticles) {
     const char* file;
     std::vector<std::string> overrides;
   };
-  for (const Case& c : {Case{"cases/wingtank_80.json", {"resolution.dx=0.02"}},
-                        Case{"cases/wingtank_30.json", {"resolution.dx=0.02"}},
-                        Case{"cases/wingtank_30.json",
-                             {"resolution.dx=0.02", "walls={\"model\": \"adami\"}"}},
-                        Case{"cases/dam_break.json", {}}}) {
+  for (const Case& c :
+       {Case{"cases/wingtank_80.json", {"resolution.dx=0.02"}},
+        Case{"cases/wingtank_30.json", {"resolution.dx=0.02"}},
+        Case{"cases/wingtank_30.json", {"resolution.dx=0.02", "walls={\"model\": \"adami\"}"}},
+        Case{"cases/dam_break.json", {}}}) {
     const CaseSpec spec = testing::parse(testing::load_case(c.file, c.overrides));
     const ResourceEstimate e = estimate_resources(spec);
     const TankRun run(spec);
