@@ -170,11 +170,10 @@ void report_output_error(const OutputError& e, const TankRun& run, const RunArgu
     return;
   }
   std::fprintf(stderr,
-               "error: %s; stopped at step %llu; last good checkpoint %s (step %llu, %s t = "
-               "%.6g s); once there is room, continue with:\n  %s\n",
-               e.what(), static_cast<unsigned long long>(run.state().step),
-               good.file.string().c_str(), static_cast<unsigned long long>(good.step),
-               good.phase.c_str(), good.time, continue_command(a, out, good.file).c_str());
+               "error: %s; stopped at step %llu; last good checkpoint %s; once there is room, "
+               "continue with:\n  %s\n",
+               e.what(), static_cast<unsigned long long>(run.state().step), describe(good).c_str(),
+               continue_command(a, out, good.file).c_str());
 }
 
 }  // namespace

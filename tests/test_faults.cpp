@@ -150,6 +150,23 @@ TEST(FaultInjection, AFileSizeLimitStopsTheRunNamingTheFileAndAContinueCompletes
   EXPECT_EQ(differences(straight, out), "");
 }
 
+// A history cut short outside the run (rows lost since its checkpoint) is refused on continuing,
+// not restarted empty: the rows before the cut would otherwise be thrown away without a word.
+TEST(FaultInjection, AHistoryShorterThanItsCheckpointSaysIsRefusedNotRestartedEmpty) {
+  const fs::path out = scratch_dir("short_history");
+  ASSERT_EQ(run_binary(tiny_run(out), out / "log").status, 0);
+  const std::string whole = file_text(out / "cog.csv");
+  ASSERT_GT(whole.size(), 200u);
+  std::ofstream(out / "cog.csv", std::ios::binary) << whole.substr(0, 100);
+  auto args = tiny_run(out);
+  args.insert(args.end(), {"--from", (out / "checkpoint.h5").string()});
+  const Result r = run_binary(args, out / "log2");
+  EXPECT_EQ(r.status, 4) << r.output;
+  EXPECT_NE(r.output.find("cog.csv: it holds 100 bytes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rows are missing"), std::string::npos) << r.output;
+  EXPECT_EQ(file_text(out / "cog.csv"), whole.substr(0, 100));  // left as it was
+}
+
 TEST(FaultInjection, AFailedCheckpointWarnsKeepsTheLastGoodOneAndTheRunFinishes) {
   const fs::path straight = scratch_dir("ckpt_straight");
   constexpr double every = 0.05;  // short histories

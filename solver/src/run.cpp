@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
@@ -208,14 +209,10 @@ bool TankRun::checkpoint_to(const std::string& file_name) {
   } catch (const std::exception& e) {
     ++checkpoint_failures_;
     if (checkpoint_plan_.warn) {
-      const CheckpointRecord& good = last_checkpoint_;
-      char where[160] = "none was written before";
-      if (!good.file.empty())
-        std::snprintf(where, sizeof where, "the last good one is %s (step %llu, %s t = %.6g s)",
-                      good.file.string().c_str(), static_cast<unsigned long long>(good.step),
-                      good.phase.c_str(), good.time);
-      checkpoint_plan_.warn("checkpoint not written, the run goes on: " + std::string(e.what()) +
-                            "; " + where);
+      checkpoint_plan_.warn(
+          "checkpoint not written, the run goes on: " + std::string(e.what()) + "; " +
+          (last_checkpoint_.file.empty() ? std::string("none was written before")
+                                         : "the last good one is " + describe(last_checkpoint_)));
     }
     return false;
   }
@@ -530,6 +527,13 @@ Json TankRun::summary() const {
   return s;
 }
 
+std::string describe(const CheckpointRecord& record) {
+  char where[96];
+  std::snprintf(where, sizeof where, " (step %llu, %s t = %.6g s)",
+                static_cast<unsigned long long>(record.step), record.phase.c_str(), record.time);
+  return record.file.string() + where;
+}
+
 ResourceEstimate estimate_resources(const CaseSpec& spec) {
   const TankGeometry& g = spec.geometry;
   const double dx = spec.model.dx;
@@ -567,20 +571,19 @@ ResourceEstimate estimate_resources(const CaseSpec& spec) {
 
 double available_memory_bytes() {
   double available = 0.0;
+  // Line by line: some /proc/meminfo lines have no unit, so a word-by-word read would drift.
   std::ifstream meminfo("/proc/meminfo");
-  std::string key;
-  double kib = 0.0;
-  std::string unit;
-  while (meminfo >> key >> kib >> unit) {
-    if (key == "MemAvailable:") available = kib * 1024.0;
+  for (std::string line; std::getline(meminfo, line);) {
+    if (line.rfind("MemAvailable:", 0) == 0)
+      available = 1024.0 * std::strtod(line.c_str() + 13, nullptr);  // kB
   }
   std::ifstream limit_file("/sys/fs/cgroup/memory.max"),
       usage_file("/sys/fs/cgroup/memory.current");
   std::string limit_text;
   double usage = 0.0;
   if (limit_file >> limit_text && limit_text != "max" && usage_file >> usage) {
-    const double room = std::stod(limit_text) - usage;
-    if (available == 0.0 || room < available) available = std::max(room, 0.0);
+    const double room = std::strtod(limit_text.c_str(), nullptr) - usage;
+    if (room > 0.0 && (available == 0.0 || room < available)) available = room;
   }
   return available;
 }

@@ -50,6 +50,8 @@ struct CheckpointRecord {
   std::string phase;
   double time = 0.0;  // on the phase clock
 };
+// "FILE (step N, PHASE t = T s)": what warnings and errors name as the place to continue from.
+std::string describe(const CheckpointRecord& record);
 
 class TankRun {
  public:
