@@ -14,6 +14,23 @@ option(SLOSHSPH_WITH_VIZ "Build the VTK visualisation pipeline (viz/)" ON)
 option(SLOSHSPH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(SLOSHSPH_WITH_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(SLOSHSPH_NATIVE "Tune for the build machine (-march=native)" OFF)
+set(SLOSHSPH_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (scripts/sanitize)")
+option(SLOSHSPH_WITH_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+
+if(SLOSHSPH_SANITIZE)
+  # Every report is fatal, so that a test or fuzz run cannot pass over one.
+  add_compile_options(-fsanitize=${SLOSHSPH_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${SLOSHSPH_SANITIZE})
+endif()
+if(SLOSHSPH_WITH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SLOSHSPH_WITH_FUZZ needs clang (libFuzzer): CXX=clang++ CC=clang")
+  endif()
+  # Coverage instrumentation for the library; the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_library(sloshsph_warnings INTERFACE)
 target_compile_options(sloshsph_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -34,4 +51,7 @@ if(SLOSHSPH_WITH_TESTS)
 endif()
 if(SLOSHSPH_WITH_BENCH)
   add_subdirectory(bench)
+endif()
+if(SLOSHSPH_WITH_FUZZ)
+  add_subdirectory(fuzz)
 endif()

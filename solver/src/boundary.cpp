@@ -11,15 +11,16 @@
 namespace sloshsph {
 namespace {
 
-// Calls f with std::true_type when the box has a periodic axis, else std::false_type: the
-// loops are compiled once for each, and plain runs form plain differences.
-template <int Dim, class F>
-void with_periodic(const PeriodicBox<Dim>& box, F&& f) {
-  if (box.any()) {
-    f(std::true_type{});
-  } else {
-    f(std::false_type{});
-  }
+// std::true_type when the box has a periodic axis, else std::false_type, visited together
+// with the kernel: the loops are compiled once for each, and plain runs form plain
+// differences. One visit, not a visit inside a lambda: clang's OpenMP outlining cannot see
+// through a parallel loop nested two generic lambdas deep.
+using PeriodicFlag = std::variant<std::false_type, std::true_type>;
+
+template <int Dim>
+PeriodicFlag periodic_flag(const PeriodicBox<Dim>& box) {
+  if (box.any()) return std::true_type{};
+  return std::false_type{};
 }
 
 }  // namespace
@@ -35,86 +36,105 @@ template <int Dim>
 void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
                                      const CellList<Dim>& fluid_cells,
                                      const Vec<Dim>& body_force) const {
-  const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
+  std::visit(
+      [&](const auto& k, auto periodic) {
+        extrapolate_with<decltype(periodic)::value>(k, boundary, fluid, fluid_cells, body_force);
+      },
+      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+}
+
+template <int Dim>
+template <bool P, class K>
+void BoundaryModel<Dim>::extrapolate_with(const K& k, ParticleSet<Dim>& boundary,
+                                          const ParticleSet<Dim>& fluid,
+                                          const CellList<Dim>& fluid_cells,
+                                          const Vec<Dim>& body_force) const {
   const double support2 = model_.support() * model_.support();
   const std::size_t n = boundary.size();
   const bool pressure_coupled = this->pressure_coupled();
   const bool viscous = this->viscous();
-  with_periodic(box_, [&](auto periodic) {
-    constexpr bool P = decltype(periodic)::value;
-    std::visit(
-        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-          for (std::size_t w = 0; w < n; ++w) {
-            const Vec<Dim> xw = boundary.position[w];
-            double weight = 0.0, pressure = 0.0;
-            Vec<Dim> velocity = Vec<Dim>::Zero();
-            fluid_cells.for_each_candidate(xw, [&](Index f) {
-              const Vec<Dim> r_wf = pair_vector<P>(box_, xw, fluid.position[f]);
-              const double r2 = r_wf.squaredNorm();
-              if (r2 >= support2) return;
-              const double wf = k.value(std::sqrt(r2));
-              weight += wf;
-              pressure += (fluid.pressure[f] + fluid.density[f] * body_force.dot(r_wf)) * wf;
-              if (viscous) velocity += wf * fluid.velocity[f];
-            });
-            if (pressure_coupled) {
-              // No tension at a wall: fuel does not stick to the skins.
-              const double p = weight > 0.0 ? std::max(0.0, pressure / weight) : 0.0;
-              boundary.pressure[w] = p;
-              boundary.density[w] = eos_.density(p);
-            }
-            // No-slip: the wall (at rest) is midway between the fluid and its image.
-            if (viscous)
-              boundary.velocity[w] = weight > 0.0 ? Vec<Dim>(-velocity / weight) : Vec<Dim>::Zero();
-          }
-        },
-        kernel);
-  });
+  for (std::size_t w = 0; w < n; ++w) {
+    const Vec<Dim> xw = boundary.position[w];
+    double weight = 0.0, pressure = 0.0;
+    Vec<Dim> velocity = Vec<Dim>::Zero();
+    fluid_cells.for_each_candidate(xw, [&](Index f) {
+      const Vec<Dim> r_wf = pair_vector<P>(box_, xw, fluid.position[f]);
+      const double r2 = r_wf.squaredNorm();
+      if (r2 >= support2) return;
+      const double wf = k.value(std::sqrt(r2));
+      weight += wf;
+      pressure += (fluid.pressure[f] + fluid.density[f] * body_force.dot(r_wf)) * wf;
+      if (viscous) velocity += wf * fluid.velocity[f];
+    });
+    if (pressure_coupled) {
+      // No tension at a wall: fuel does not stick to the skins.
+      const double p = weight > 0.0 ? std::max(0.0, pressure / weight) : 0.0;
+      boundary.pressure[w] = p;
+      boundary.density[w] = eos_.density(p);
+    }
+    // No-slip: the wall (at rest) is midway between the fluid and its image.
+    if (viscous)
+      boundary.velocity[w] = weight > 0.0 ? Vec<Dim>(-velocity / weight) : Vec<Dim>::Zero();
+  }
 }
 
 template <int Dim>
 void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid,
                                           const ParticleSet<Dim>& boundary) const {
   if (empty_ || !pressure_coupled()) return;
-  const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
+  std::visit(
+      [&](const auto& k, auto periodic) {
+        add_density_rate_with<decltype(periodic)::value>(k, fluid, boundary);
+      },
+      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+}
+
+template <int Dim>
+template <bool P, class K>
+void BoundaryModel<Dim>::add_density_rate_with(const K& k, ParticleSet<Dim>& fluid,
+                                               const ParticleSet<Dim>& boundary) const {
   const double support2 = model_.support() * model_.support();
   const std::size_t n = fluid.size();
   const ContinuityTerm continuity;
-  with_periodic(box_, [&](auto periodic) {
-    constexpr bool P = decltype(periodic)::value;
-    std::visit(
-        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-          for (std::size_t a = 0; a < n; ++a) {
-            const Vec<Dim> xa = fluid.position[a];
-            const Vec<Dim> va = fluid.velocity[a];
-            double rate = 0.0;
-            cells_.for_each_candidate(xa, [&](Index w) {
-              const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
-              PairScalars<double> p{};
-              p.r2 = r_aw.squaredNorm();
-              if (p.r2 >= support2) return;
-              p.factor = k.factor(std::sqrt(p.r2));
-              p.v_dot_r = va.dot(r_aw);  // wall at rest
-              p.m_b = boundary.mass[w];
-              rate += continuity.density_rate(p);
-            });
-            fluid.density_rate[a] += rate;
-          }
-        },
-        kernel);
-  });
+  for (std::size_t a = 0; a < n; ++a) {
+    const Vec<Dim> xa = fluid.position[a];
+    const Vec<Dim> va = fluid.velocity[a];
+    double rate = 0.0;
+    cells_.for_each_candidate(xa, [&](Index w) {
+      const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
+      PairScalars<double> p{};
+      p.r2 = r_aw.squaredNorm();
+      if (p.r2 >= support2) return;
+      p.factor = k.factor(std::sqrt(p.r2));
+      p.v_dot_r = va.dot(r_aw);  // wall at rest
+      p.m_b = boundary.mass[w];
+      rate += continuity.density_rate(p);
+    });
+    fluid.density_rate[a] += rate;
+  }
 }
 
 template <int Dim>
 void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
                                           const CellList<Dim>& fluid_cells) const {
   if (empty_) return;
+  if (!pressure_coupled() && !viscous()) return;
+  std::visit(
+      [&](const auto& k, auto periodic) {
+        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary, fluid_cells);
+      },
+      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+}
+
+template <int Dim>
+template <bool P, class K>
+void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& fluid,
+                                               ParticleSet<Dim>& boundary,
+                                               const CellList<Dim>& fluid_cells) const {
   const bool pressure_coupled = this->pressure_coupled();
   const bool viscous = this->viscous();
-  if (!pressure_coupled && !viscous) return;
-  const Kernel<Dim> kernel = make_kernel<Dim>(model_.kernel, model_.h);
   const double support2 = model_.support() * model_.support();
   const PressureTerm pressure;
   const LaminarViscosity laminar{2.0 * model_.mu};
@@ -150,49 +170,41 @@ void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<D
   };
   const std::size_t n = fluid.size();
   const std::size_t nw = boundary.size();
-  with_periodic(box_, [&](auto periodic) {
-    constexpr bool P = decltype(periodic)::value;
-    std::visit(
-        [&](const auto& k) {
 #pragma omp parallel for schedule(static)
-          for (std::size_t a = 0; a < n; ++a) {
-            const Vec<Dim> xa = fluid.position[a];
-            Vec<Dim> acceleration = Vec<Dim>::Zero();
-            cells_.for_each_candidate(xa, [&](Index w) {
-              const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
-              const double r2 = r_aw.squaredNorm();
-              if (r2 >= support2) return;
-              const double factor = k.factor(std::sqrt(r2));
-              const Coefficients c = coefficients(a, w, r2, factor);
-              acceleration += (boundary.mass[w] * c.gradient * factor) * r_aw;
-              if (viscous)
-                acceleration +=
-                    (boundary.mass[w] * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
-            });
-            fluid.acceleration[a] += acceleration;
-          }
-      // The same pairs from the boundary side (gather, no atomics): the reaction force.
+  for (std::size_t a = 0; a < n; ++a) {
+    const Vec<Dim> xa = fluid.position[a];
+    Vec<Dim> acceleration = Vec<Dim>::Zero();
+    cells_.for_each_candidate(xa, [&](Index w) {
+      const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
+      const double r2 = r_aw.squaredNorm();
+      if (r2 >= support2) return;
+      const double factor = k.factor(std::sqrt(r2));
+      const Coefficients c = coefficients(a, w, r2, factor);
+      acceleration += (boundary.mass[w] * c.gradient * factor) * r_aw;
+      if (viscous)
+        acceleration +=
+            (boundary.mass[w] * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
+    });
+    fluid.acceleration[a] += acceleration;
+  }
+  // The same pairs from the boundary side (gather, no atomics): the reaction force.
 #pragma omp parallel for schedule(static)
-          for (std::size_t w = 0; w < nw; ++w) {
-            const Vec<Dim> xw = boundary.position[w];
-            Vec<Dim> force = Vec<Dim>::Zero();
-            fluid_cells.for_each_candidate(xw, [&](Index a) {
-              const Vec<Dim> r_aw = pair_vector<P>(box_, fluid.position[a], xw);
-              const double r2 = r_aw.squaredNorm();
-              if (r2 >= support2) return;
-              const double factor = k.factor(std::sqrt(r2));
-              const Coefficients c = coefficients(a, w, r2, factor);
-              // Minus the pair's contribution to a's momentum, times m_a.
-              const double pair_mass = fluid.mass[a] * boundary.mass[w];
-              force -= (pair_mass * c.gradient * factor) * r_aw;
-              if (viscous)
-                force -= (pair_mass * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
-            });
-            boundary.wall_force[w] = force;
-          }
-        },
-        kernel);
-  });
+  for (std::size_t w = 0; w < nw; ++w) {
+    const Vec<Dim> xw = boundary.position[w];
+    Vec<Dim> force = Vec<Dim>::Zero();
+    fluid_cells.for_each_candidate(xw, [&](Index a) {
+      const Vec<Dim> r_aw = pair_vector<P>(box_, fluid.position[a], xw);
+      const double r2 = r_aw.squaredNorm();
+      if (r2 >= support2) return;
+      const double factor = k.factor(std::sqrt(r2));
+      const Coefficients c = coefficients(a, w, r2, factor);
+      // Minus the pair's contribution to a's momentum, times m_a.
+      const double pair_mass = fluid.mass[a] * boundary.mass[w];
+      force -= (pair_mass * c.gradient * factor) * r_aw;
+      if (viscous) force -= (pair_mass * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
+    });
+    boundary.wall_force[w] = force;
+  }
 }
 
 template class BoundaryModel<2>;

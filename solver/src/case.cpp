@@ -61,13 +61,12 @@ std::vector<std::string> csv_fields(const std::string& line) {
   }
 }
 
+}  // namespace
+
 // CSV whose header names the columns t, a_span and a_normal (m/s^2), in any order, and nothing
-// else: a file with other or swapped names is refused, not read in the wrong order. Linearly
-// interpolated.
-void read_acceleration_table(const std::filesystem::path& file, const std::string& json_path,
-                             PhaseSpec& phase) {
-  std::ifstream in(file);
-  if (!in) throw ConfigError(json_path, "cannot open acceleration table " + file.string());
+// else: a file with other or swapped names is refused, not read in the wrong order.
+AccelerationTable parse_acceleration_table(std::istream& in, const std::string& source,
+                                           const std::string& json_path) {
   std::string line;
   std::getline(in, line);
   const std::vector<std::string> header = csv_fields(line);
@@ -78,13 +77,13 @@ void read_acceleration_table(const std::filesystem::path& file, const std::strin
     column[k] = static_cast<std::size_t>(found - header.begin());
     if (found == header.end() || std::count(header.begin(), header.end(), names[k]) != 1 ||
         header.size() != names.size()) {
-      throw ConfigError(json_path, file.string() +
+      throw ConfigError(json_path, source +
                                        ": the header must name the columns t, a_span and a_normal "
                                        "(m/s^2), got \"" +
                                        line + "\"");
     }
   }
-  std::vector<double> t, span, normal;
+  AccelerationTable table;
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
@@ -99,20 +98,33 @@ void read_acceleration_table(const std::filesystem::path& file, const std::strin
       ok = !text.empty() && end == text.c_str() + text.size() && std::isfinite(value[k]);
     }
     if (!ok) {
-      throw ConfigError(json_path, file.string() + " row " + std::to_string(row) +
+      throw ConfigError(json_path, source + " row " + std::to_string(row) +
                                        ": expected three finite numbers, got \"" + line + "\"");
     }
-    if (!t.empty() && value[0] <= t.back()) {
+    if (!table.t.empty() && value[0] <= table.t.back()) {
       throw ConfigError(json_path,
-                        file.string() + " row " + std::to_string(row) + ": times must increase");
+                        source + " row " + std::to_string(row) + ": times must increase");
     }
-    t.push_back(value[0]), span.push_back(value[1]), normal.push_back(value[2]);
+    table.t.push_back(value[0]), table.span.push_back(value[1]), table.normal.push_back(value[2]);
   }
-  if (t.empty()) throw ConfigError(json_path, file.string() + " has no rows");
+  if (table.t.empty()) throw ConfigError(json_path, source + " has no rows");
+  return table;
+}
+
+namespace {
+
+// Linearly interpolated between rows.
+void read_acceleration_table(const std::filesystem::path& file, const std::string& json_path,
+                             PhaseSpec& phase) {
+  std::ifstream in(file);
+  if (!in) throw ConfigError(json_path, "cannot open acceleration table " + file.string());
+  AccelerationTable table = parse_acceleration_table(in, file.string(), json_path);
   double peak = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i) peak = std::max(peak, std::hypot(span[i], normal[i]));
-  phase.span = std::make_shared<TableSignal>(t, span);
-  phase.normal = std::make_shared<TableSignal>(t, normal);
+  for (std::size_t i = 0; i < table.t.size(); ++i) {
+    peak = std::max(peak, std::hypot(table.span[i], table.normal[i]));
+  }
+  phase.span = std::make_shared<TableSignal>(table.t, std::move(table.span));
+  phase.normal = std::make_shared<TableSignal>(std::move(table.t), std::move(table.normal));
   phase.peak_acceleration = peak;
 }
 

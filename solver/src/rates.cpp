@@ -19,8 +19,12 @@
 
 #include "sloshsph/forces.hpp"
 
-#if defined(__GNUC__) && defined(__x86_64__)
+#if defined(__x86_64__)
 #include <immintrin.h>
+#endif
+// The AVX2 copy relies on GCC's target pragma inlining the target-less terms of forces.hpp;
+// clang (the fuzz builds) compiles the baseline copy only, which gives the same bits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define SLOSHSPH_AVX2_CLONES 1
 #endif
 
@@ -39,7 +43,7 @@ using HalfLanes = double __attribute__((vector_size(2 * sizeof(double))));
 constexpr std::uint32_t lane_count = 4;
 constexpr double tiny_q = std::numeric_limits<double>::min();
 
-bool cpu_has_avx2() {
+[[maybe_unused]] bool cpu_has_avx2() {
 #ifdef SLOSHSPH_AVX2_CLONES
   // SLOSHSPH_NO_AVX2 forces the baseline copy (for comparisons on one machine).
   static const bool has = __builtin_cpu_supports("avx2") && !std::getenv("SLOSHSPH_NO_AVX2");

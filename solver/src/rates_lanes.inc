@@ -46,15 +46,24 @@ SLOSHSPH_INLINE void load_group(const Index* index, std::uint32_t k, std::uint32
 // with two 32-byte loads per neighbour and turned into lanes by a 4 x 4 transpose. Values are
 // handed back through references: passing 32-byte vectors by value would change the calling
 // convention between the two copies.
+// Lanes {a, b}[I...]: GCC's and clang's spellings of one shuffle.
+template <int I0, int I1, int I2, int I3>
+SLOSHSPH_INLINE Lanes shuffle(const Lanes& a, const Lanes& b) {
+#if defined(__clang__)
+  return __builtin_shufflevector(a, b, I0, I1, I2, I3);
+#else
+  return __builtin_shuffle(a, b, LaneMask{I0, I1, I2, I3});
+#endif
+}
+
 SLOSHSPH_INLINE void transpose(const Lanes& r0, const Lanes& r1, const Lanes& r2, const Lanes& r3,
                                Lanes& f0, Lanes& f1, Lanes& f2, Lanes& f3) {
-  const LaneMask even = {0, 4, 2, 6}, odd = {1, 5, 3, 7}, low = {0, 1, 4, 5}, high = {2, 3, 6, 7};
-  const Lanes t0 = __builtin_shuffle(r0, r1, even), t1 = __builtin_shuffle(r0, r1, odd);
-  const Lanes t2 = __builtin_shuffle(r2, r3, even), t3 = __builtin_shuffle(r2, r3, odd);
-  f0 = __builtin_shuffle(t0, t2, low);
-  f1 = __builtin_shuffle(t1, t3, low);
-  f2 = __builtin_shuffle(t0, t2, high);
-  f3 = __builtin_shuffle(t1, t3, high);
+  const Lanes t0 = shuffle<0, 4, 2, 6>(r0, r1), t1 = shuffle<1, 5, 3, 7>(r0, r1);
+  const Lanes t2 = shuffle<0, 4, 2, 6>(r2, r3), t3 = shuffle<1, 5, 3, 7>(r2, r3);
+  f0 = shuffle<0, 1, 4, 5>(t0, t2);
+  f1 = shuffle<0, 1, 4, 5>(t1, t3);
+  f2 = shuffle<2, 3, 6, 7>(t0, t2);
+  f3 = shuffle<2, 3, 6, 7>(t1, t3);
 }
 
 // Fields [4 half, 4 half + 4) of the group's four rows, one lane per neighbour. Rows are

@@ -41,6 +41,16 @@ class BoundaryModel {
   // Adami pressure coupling (walls.model = adami); otherwise the layers are viscous only.
   bool pressure_coupled() const { return model_.wall_model == WallModel::adami; }
   bool viscous() const { return model_.no_slip && model_.mu > 0.0; }
+  // The loops, per kernel K and periodicity P (boundary.cpp).
+  template <bool P, class K>
+  void extrapolate_with(const K& k, ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
+                        const CellList<Dim>& fluid_cells, const Vec<Dim>& body_force) const;
+  template <bool P, class K>
+  void add_density_rate_with(const K& k, ParticleSet<Dim>& fluid,
+                             const ParticleSet<Dim>& boundary) const;
+  template <bool P, class K>
+  void add_acceleration_with(const K& k, ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
+                             const CellList<Dim>& fluid_cells) const;
 
   ModelParameters model_;
   TaitEos eos_;

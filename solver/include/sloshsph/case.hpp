@@ -4,6 +4,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <istream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -138,6 +139,16 @@ struct CaseSpec {
   ValidationSpec validation;
   Json resolved;  // the case as run: defaults and derived values filled in
 };
+
+// A tank-acceleration table as read from its CSV (times increasing, values finite).
+struct AccelerationTable {
+  std::vector<double> t, span, normal;
+};
+
+// Reads the CSV of a phase's tank_acceleration.table; throws ConfigError at json_path naming
+// `source` (the file) and the row at fault.
+AccelerationTable parse_acceleration_table(std::istream& in, const std::string& source,
+                                           const std::string& json_path);
 
 // Hook for sections other libraries own (viz's output.frames etc.), called on the "output"
 // node before unknown keys are rejected.

@@ -1,0 +1,38 @@
+// Fuzzes the checkpoint reader: any file is either refused with a CheckpointError naming what
+// is wrong, or reads back as a snapshot that can be compared with a case. The bytes go through
+// a file because the reader (HDF5) takes a path.
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "sloshsph/checkpoint.hpp"
+
+namespace {
+
+std::filesystem::path scratch_file() {
+  // /dev/shm keeps the millions of writes off the disk where it exists.
+  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm")
+                                        ? "/dev/shm"
+                                        : std::filesystem::temp_directory_path();
+  return dir / ("sloshsph-fuzz-checkpoint-" + std::to_string(::getpid()) + ".h5");
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const std::filesystem::path file = scratch_file();
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (out == nullptr) return 0;
+  const bool written = std::fwrite(data, 1, size, out) == size;
+  if (std::fclose(out) != 0 || !written) return 0;
+  try {
+    const sloshsph::RunSnapshot snapshot = sloshsph::read_checkpoint(file);
+    (void)sloshsph::checkpoint_incompatibilities(
+        snapshot, snapshot.resolved_case, snapshot.state.fluid.size(), snapshot.state.walls.size());
+  } catch (const sloshsph::CheckpointError&) {
+  }
+  return 0;
+}
