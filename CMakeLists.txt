@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.20)
 # C is enabled because VTK's CMake package needs MPI's C component found first.
-project(sloshsph VERSION 0.1.0 LANGUAGES C CXX)
+project(sloshsph VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,6 +32,8 @@ if(SLOSHSPH_WITH_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
+include(GNUInstallDirs)
+
 add_library(sloshsph_warnings INTERFACE)
 target_compile_options(sloshsph_warnings INTERFACE -Wall -Wextra -Wpedantic)
 add_library(sloshsph_optimisation INTERFACE)
@@ -55,3 +57,25 @@ endif()
 if(SLOSHSPH_WITH_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# cmake --install: the binary (apps/), the cases with the validation and stress suites (their
+# reference data are in the case files), and the docs. An installed binary finds its cases in
+# ../share/sloshsph/cases wherever the prefix is (apps/case_lookup.cpp).
+install(DIRECTORY cases/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sloshsph/cases
+        FILES_MATCHING PATTERN "*.json" PATTERN "*.csv")
+install(FILES README.md ARCHITECTURE.md CHANGELOG.md solver/CHECKPOINT.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# cpack -G DEB (in the build folder): a Debian package whose dependencies dpkg-shlibdeps reads
+# off the binary's libraries.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME sloshsph)
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "SPH fuel sloshing in aircraft wing tanks, with off-screen VTK output")
+set(CPACK_PACKAGE_CONTACT "sloshsph developers <sloshsph@example.org>")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "ffmpeg")  # movies; frames and everything else without it
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_STRIP_FILES ON)
+include(CPack)

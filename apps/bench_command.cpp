@@ -10,6 +10,8 @@
 #include <sstream>
 
 #include "arguments.hpp"
+#include "build_info.hpp"
+#include "case_lookup.hpp"
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/run.hpp"
@@ -18,7 +20,7 @@ namespace sloshsph::app {
 namespace {
 
 struct BenchArguments {
-  std::string case_file = "cases/wingtank_80.json";
+  std::string case_file = "wingtank_80";
   std::vector<std::string> overrides;
   std::uint64_t settle_steps = 200;
   std::uint64_t steps = 100;
@@ -56,6 +58,7 @@ BenchArguments parse_arguments(const std::vector<std::string>& args) {
     }
   }
   if (!case_file.empty()) a.case_file = case_file;
+  a.case_file = find_case_file(a.case_file);
   if (a.steps == 0) throw ConfigError("--steps", "must be at least 1");
   return a;
 }

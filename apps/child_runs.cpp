@@ -14,6 +14,7 @@
 #include <map>
 #include <thread>
 
+#include "case_lookup.hpp"
 #include "signals.hpp"
 
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -101,6 +102,7 @@ void take_batch_argument(ArgumentCursor& c, BatchOptions& o) {
     o.threads = parse_count(c.value(), arg, 1);
   } else {
     c.take_positional(o.case_file);
+    o.case_file = find_case_file(o.case_file);
   }
 }
 

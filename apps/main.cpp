@@ -4,42 +4,60 @@
 #include <string>
 #include <vector>
 
+#include "build_info.hpp"
 #include "commands.hpp"
 #include "signals.hpp"
 
 namespace {
 
-const char* kUsage = R"(sloshsph - SPH fuel sloshing in wing tanks
+struct Command {
+  const char* name;
+  int (*handler)(const std::vector<std::string>&);
+  const char* usage;
+};
 
-usage:
-  sloshsph run CASE.json [--out DIR] [--set path.to.key=value ...] [--threads N]
-      Run a case. Outputs (resolved.json, summary.json, CSV histories and whatever the
-      case's "output" section asks for) go to DIR (default: runs/<case name>).
+const Command kCommands[] = {
+    {"run", sloshsph::app::run_command,
+     R"(  sloshsph run CASE [--out DIR] [--set path.to.key=value ...] [--threads N] [--from FILE.h5]
+      Run a case: a file, or the name of a shipped case (sloshsph run wingtank_80). Outputs
+      (resolved.json, summary.json, CSV histories and whatever the case's "output" section
+      asks for) go to DIR (default: runs/<case name>).
       --set overrides any case key, e.g. --set resolution.dx=0.01 --set phases.1.duration=2
       --from FILE.h5 continues from a checkpoint (checkpoint.h5, or settled.h5 to shake a
       settled fill with other gust parameters); see solver/CHECKPOINT.md
-  sloshsph sweep CASE.json --fill 0.2:0.9:0.1|0.3,0.5 [--out DIR] [--jobs N] [--threads N] [--set ...]
+)"},
+    {"sweep", sloshsph::app::sweep_command,
+     R"(  sloshsph sweep CASE --fill 0.2:0.9:0.1|0.3,0.5 [--out DIR] [--jobs N] [--threads N] [--set ...]
       Run the case once per fill level (DIR/fill_0.30/ ...), N at a time; sweep.csv and
       sweep.md give the peak skin pressures and the worst case. Rerun to resume.
-  sloshsph converge CASE.json --dx 0.04,0.03,0.02 [--c0 80,160] [--out DIR] [--jobs N]
+)"},
+    {"converge", sloshsph::app::converge_command,
+     R"(  sloshsph converge CASE --dx 0.04,0.03,0.02 [--c0 80,160] [--out DIR] [--jobs N]
                     [--threads N] [--set ...]
       Run the case at each dx (and each c0: the sound speed of every phase that records,
       replacing its c0 changes; a settle keeps the case's), DIR/dx_0.03_c0_80/ ..., N at a
       time. converge.csv, converge.md and converge.png give each skin's peak |pressure|, its
       difference to the finest setting, the observed order over three dx, and the wall times.
       Rerun to resume.
-  sloshsph bench [CASE.json] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
-      Time N steps (default 100, after 200 settling steps) of a case (default
-      cases/wingtank_80.json) with no output, on each thread count; print rates and peak memory.
-  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--skip A,B]
-                    [--out DIR] [--threads N]
-      Run cases/validation (each at its resolutions: error against the analytic reference
-      and wall time) and cases/stress (stability). Writes validation.csv, validation.md and
+)"},
+    {"bench", sloshsph::app::bench_command,
+     R"(  sloshsph bench [CASE] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
+      Time N steps (default 100, after 200 settling steps) of a case (default wingtank_80)
+      with no output, on each thread count; print rates and peak memory.
+)"},
+    {"validate", sloshsph::app::validate_command,
+     R"(  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--skip A,B]
+                    [--cases DIR] [--out DIR] [--threads N]
+      Run the validation cases (each at its resolutions: error against the analytic reference
+      and wall time) and the stress cases (stability), from DIR/validation and DIR/stress
+      (default: the shipped cases). Writes validation.csv, validation.md and
       error_vs_runtime.png to DIR (default runs/validate). Every error must be under its case's
       bound, and a full run must reach its min_order (exit 1 if not). --quick: coarsest
       resolution only, stress cases shortened.
-  sloshsph --help
+)"},
+};
 
+const char* kExitCodes = R"(
 exit codes: 0 done, 1 runtime error, 2 invalid case, arguments or checkpoint, 3 blow-up (run
   stopped), 4 an output could not be written (disk full, file-size limit, I/O error: the
   message names the file and the checkpoint to continue from), 129/130/143 stopped by
@@ -47,22 +65,44 @@ exit codes: 0 done, 1 runtime error, 2 invalid case, arguments or checkpoint, 3 
   during set-up, stops at once)
 )";
 
+void print_usage(std::FILE* out) {
+  std::fputs("sloshsph - SPH fuel sloshing in wing tanks\n\nusage:\n", out);
+  for (const Command& c : kCommands) std::fputs(c.usage, out);
+  std::fputs("  sloshsph COMMAND --help     that command's usage\n", out);
+  std::fputs("  sloshsph --version          version, commit and build options\n", out);
+  std::fputs(kExitCodes, out);
+}
+
+bool asks_for_help(const std::vector<std::string>& args) {
+  for (const auto& arg : args) {
+    if (arg == "--help" || arg == "-h") return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   sloshsph::app::install_stop_signal_handlers();
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    print_usage(args.empty() ? stderr : stdout);
     return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version" || args[0] == "version") {
+    std::fputs(sloshsph::app::version_text().c_str(), stdout);
+    return 0;
   }
   const std::string command = args[0];
   args.erase(args.begin());
-  if (command == "run") return sloshsph::app::run_command(args);
-  if (command == "sweep") return sloshsph::app::sweep_command(args);
-  if (command == "converge") return sloshsph::app::converge_command(args);
-  if (command == "bench") return sloshsph::app::bench_command(args);
-  if (command == "validate") return sloshsph::app::validate_command(args);
+  for (const Command& c : kCommands) {
+    if (command != c.name) continue;
+    if (asks_for_help(args)) {
+      std::printf("usage:\n%s%s", c.usage, kExitCodes);
+      return 0;
+    }
+    return c.handler(args);
+  }
   std::fprintf(stderr, "error: unknown command \"%s\" (see sloshsph --help)\n", command.c_str());
   return 2;
 }

@@ -1,5 +1,7 @@
 // `sloshsph run`: validate the case, build the run, attach what the case asks for, run it.
 #include "arguments.hpp"
+#include "build_info.hpp"
+#include "case_lookup.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 #include "signals.hpp"
@@ -49,6 +51,7 @@ RunArguments parse_arguments(const std::vector<std::string>& args) {
     }
   }
   if (a.case_file.empty()) throw ConfigError("run", "expects a case file: sloshsph run CASE.json");
+  a.case_file = find_case_file(a.case_file);
   return a;
 }
 
@@ -213,6 +216,7 @@ int run_command(const std::vector<std::string>& args) {
     spec.resolved["derived"]["fluid_particles"] = run.state().fluid.size();
     spec.resolved["derived"]["wall_particles"] = run.state().walls.size();
     spec.resolved["derived"]["threads"] = omp_get_max_threads();
+    spec.resolved["build"] = build_info();  // after the run's copy: checkpoints do not hold it
     if (run.state().fluid.size() == 0) {
       std::fprintf(stderr, "error: /fill: the fill places no fluid particles\n");
       return 2;
@@ -286,6 +290,7 @@ int run_command(const std::vector<std::string>& args) {
     if (interrupted) status = exit_status_for_signal(signal);
     Json summary = run.summary();
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
+    summary["build"] = build_info();
     try {
       write_json(out / "summary.json", summary);
     } catch (const OutputError& e) {

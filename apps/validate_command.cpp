@@ -1,6 +1,8 @@
 // `sloshsph validate`: runs the validation cases at several resolutions (error against an
 // analytic reference and wall time) and the stress cases (stability), and reports both.
 #include "arguments.hpp"
+#include "build_info.hpp"
+#include "case_lookup.hpp"
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/guard.hpp"
@@ -31,7 +33,7 @@ namespace fs = std::filesystem;
 struct ValidateArguments {
   bool quick = false;
   std::string suite = "all";
-  fs::path cases = SLOSHSPH_CASES_DIR;
+  fs::path cases = shipped_cases_dir();
   fs::path out = "runs/validate";
   std::string only;
   std::vector<std::string> skip;  // case names left out

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -32,7 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const sloshsph::RunSnapshot snapshot = sloshsph::read_checkpoint(file);
     (void)sloshsph::checkpoint_incompatibilities(
         snapshot, snapshot.resolved_case, snapshot.state.fluid.size(), snapshot.state.walls.size());
-  } catch (const sloshsph::CheckpointError&) {
+  } catch (const sloshsph::CheckpointError& e) {
+    if (std::getenv("SLOSHSPH_FUZZ_VERBOSE")) std::fprintf(stderr, "refused: %s\n", e.what());
   }
   return 0;
 }

@@ -49,3 +49,8 @@ add_test(NAME validate_quick
 add_test(NAME stress_quick
   COMMAND sloshsph validate --quick --suite stress --out ${CMAKE_CURRENT_BINARY_DIR}/stress_quick)
 set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRONMENT "OMP_NUM_THREADS=1")
+
+# cmake --install into a temporary prefix, then a shipped case by name from there.
+add_test(NAME install_and_run_by_name
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_and_run_by_name PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -235,7 +235,10 @@ std::string dataset_path(const std::string& group_name, const std::string& name)
 
 class Reader {
  public:
-  Reader(hid_t file, std::string file_name) : file_(file), file_name_(std::move(file_name)) {}
+  // file_bytes bounds what the file's own headers may claim: a corrupted size or row count
+  // is refused before anything of that size is allocated or read into.
+  Reader(hid_t file, std::string file_name, std::uintmax_t file_bytes)
+      : file_(file), file_name_(std::move(file_name)), file_bytes_(file_bytes) {}
 
   [[noreturn]] void fail(const std::string& what) const {
     throw CheckpointError("checkpoint " + file_name_ + ": " + what);
@@ -259,8 +262,10 @@ class Reader {
   T attribute(hid_t object, const std::string& name, const std::string& where) const {
     if (H5Aexists(object, name.c_str()) <= 0) fail(where + " has no attribute " + name);
     Handle attr(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose);
+    if (!attr.valid()) corrupted("cannot open attribute " + where + "/" + name);
+    single_element(H5Aget_space(attr.get()), where + "/" + name);
     T value{};
-    if (!attr.valid() || H5Aread(attr.get(), memory_type<T>(), &value) < 0) {
+    if (H5Aread(attr.get(), memory_type<T>(), &value) < 0) {
       corrupted("cannot read attribute " + where + "/" + name);
     }
     return value;
@@ -275,7 +280,8 @@ class Reader {
     if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0) {
       fail(where + "/" + name + " is not a fixed-length string");
     }
-    std::string value(H5Tget_size(type.get()), '\0');
+    single_element(H5Aget_space(attr.get()), where + "/" + name);
+    std::string value(bounded_size(H5Tget_size(type.get()), where + "/" + name), '\0');
     if (H5Aread(attr.get(), type.get(), value.data()) < 0)
       corrupted("cannot read attribute " + where + "/" + name);
     value.resize(std::strlen(value.c_str()));
@@ -306,7 +312,9 @@ class Reader {
     }
   }
 
-  std::size_t rows(hid_t group, const std::string& group_name, const std::string& name) const {
+  // The rows of group/name, each row_bytes in the file.
+  std::size_t rows(hid_t group, const std::string& group_name, const std::string& name,
+                   std::size_t row_bytes) const {
     const std::string path = dataset_path(group_name, name);
     if (!exists(group, name)) fail("has no dataset " + path);
     Handle dataset(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose);
@@ -315,6 +323,10 @@ class Reader {
     hsize_t dims[2] = {0, 0};
     if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 1)
       corrupted("cannot read the shape of " + path);
+    if (dims[0] > file_bytes_ / row_bytes) {
+      fail(path + " claims " + std::to_string(dims[0]) + " rows, more than the file's " +
+           std::to_string(file_bytes_) + " bytes hold (corrupted)");
+    }
     return static_cast<std::size_t>(dims[0]);
   }
 
@@ -327,7 +339,8 @@ class Reader {
     if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0) {
       fail(path + " is not a fixed-length string");
     }
-    std::string value(H5Tget_size(type.get()), '\0');
+    single_element(H5Dget_space(dataset.get()), path);
+    std::string value(bounded_size(H5Tget_size(type.get()), path), '\0');
     if (H5Dread(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, value.data()) < 0) {
       corrupted("cannot read dataset " + path);
     }
@@ -345,8 +358,23 @@ class Reader {
   }
 
  private:
+  // A value read into one element must be stored as one: HDF5 writes every stored element.
+  void single_element(hid_t space_id, const std::string& what) const {
+    Handle space(space_id, H5Sclose);
+    if (!space.valid() || H5Sget_simple_extent_npoints(space.get()) != 1)
+      fail(what + " is not a single value (corrupted)");
+  }
+
+  std::size_t bounded_size(std::size_t bytes, const std::string& what) const {
+    if (bytes == 0 || bytes > file_bytes_)
+      fail(what + " claims " + std::to_string(bytes) + " bytes in a file of " +
+           std::to_string(file_bytes_) + " (corrupted)");
+    return bytes;
+  }
+
   hid_t file_;
   std::string file_name_;
+  std::uintmax_t file_bytes_;
 };
 
 // ------------------------------------------------------------------ particle sets
@@ -407,7 +435,7 @@ void read_particles(const Reader& r, const std::string& name, ParticleSet<2>& se
                     ContentChecksum& sum) {
   Handle group = r.group(name);
   const auto count = r.attribute<std::uint64_t>(group.get(), "count", "/" + name);
-  const std::size_t n = r.rows(group.get(), name, kPosition.name);
+  const std::size_t n = r.rows(group.get(), name, kPosition.name, 2 * sizeof(double));
   if (n != count)
     r.fail("/" + name + " says count " + std::to_string(count) + " but holds " + std::to_string(n));
   set.resize(n);
@@ -637,7 +665,7 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
     throw CheckpointError("checkpoint " + name +
                           ": cannot open (truncated or corrupted: " + hdf5_error_text() + ")");
   }
-  Reader r(h5.get(), name);
+  Reader r(h5.get(), name, std::filesystem::file_size(file));
   const hid_t root = h5.get();
   RunSnapshot s;
   if (H5Aexists(root, "format") <= 0 || r.text_attribute(root, "format", "/") != kFormatName) {
@@ -691,7 +719,7 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
     r.fail(std::string("/run/phase_reports or /run/analyzers is not what this sloshsph wrote (") +
            e.what() + ")");
   }
-  const std::size_t triggers = r.rows(g, "run", "observer_trigger_start");
+  const std::size_t triggers = r.rows(g, "run", "observer_trigger_start", sizeof(double));
   std::vector<double> trigger_start(triggers);
   std::vector<std::int64_t> trigger_fired(triggers);
   r.array(g, "run", "observer_trigger_start", trigger_start.data(), triggers, 1);

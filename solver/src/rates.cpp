@@ -43,7 +43,7 @@ using HalfLanes = double __attribute__((vector_size(2 * sizeof(double))));
 constexpr std::uint32_t lane_count = 4;
 constexpr double tiny_q = std::numeric_limits<double>::min();
 
-[[maybe_unused]] bool cpu_has_avx2() {
+bool cpu_has_avx2() {
 #ifdef SLOSHSPH_AVX2_CLONES
   // SLOSHSPH_NO_AVX2 forces the baseline copy (for comparisons on one machine).
   static const bool has = __builtin_cpu_supports("avx2") && !std::getenv("SLOSHSPH_NO_AVX2");
@@ -774,5 +774,18 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
 
 template class RateEvaluator<2>;
 template class RateEvaluator<3>;
+
+std::string pair_loop_copies() {
+  std::string text = std::to_string(lane_count) + " lanes: baseline";
+#if defined(__AVX2__)
+  text += " (AVX2)";
+#elif defined(__SSE2__)
+  text += " (SSE2)";
+#endif
+#ifdef SLOSHSPH_AVX2_CLONES
+  text += " and AVX2";
+#endif
+  return text + "; " + (cpu_has_avx2() ? "AVX2" : "baseline") + " in use";
+}
 
 }  // namespace sloshsph

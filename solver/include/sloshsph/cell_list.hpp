@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -173,7 +174,9 @@ class CellList {
     for (int d = 0; d < Dim; ++d) {
       if (!(periodic_ && box_.is_periodic(d))) cells *= (hi[d] - lo[d]) * inverse_cell_size_ + 1.0;
     }
-    const double most = 64.0 * static_cast<double>(n) + double(1 << 22);
+    // Cell ids and starts are Index values: the grid must also stay below Index's range.
+    const double most = std::min(64.0 * static_cast<double>(n) + double(1 << 22),
+                                 double(std::numeric_limits<Index>::max()) - 1.0);
     if (cells > most) {
       throw std::length_error("cell list: the points span " + std::to_string(cells) + " cells of " +
                               std::to_string(cell_size_) + " m, over " + std::to_string(most) +

@@ -9,6 +9,7 @@
 // the drift, so the acceleration of step n and the density rate of step n + 1, which see the
 // same positions, share one list; the candidates serve many steps.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "sloshsph/cell_list.hpp"
@@ -124,5 +125,9 @@ KernelCorrection<Dim> kernel_correction_of(const Mat<Dim>& moment, const ModelPa
 
 extern template class RateEvaluator<2>;
 extern template class RateEvaluator<3>;
+
+// The pair loops' compiled SIMD copies and the one this process uses, in words
+// ("4 lanes: baseline (SSE2) and AVX2; AVX2 in use"), for --version and run records.
+std::string pair_loop_copies();
 
 }  // namespace sloshsph
