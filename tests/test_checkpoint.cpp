@@ -111,7 +111,9 @@ TEST(Checkpoint, WingTankContinuedMidGustAndFromSettledIsBitIdentical) {
     // phase add up across the interruption.
     EXPECT_EQ(deterministic_phase_reports(straight_summary),
               deterministic_phase_reports(second.summary()));
-    for (const auto& phase : second.summary()["phases"]) {
+    // A named copy: a range-for over a member of a temporary would read freed memory.
+    const Json second_summary = second.summary();
+    for (const auto& phase : second_summary["phases"]) {
       EXPECT_GT(phase["wall_seconds"].get<double>(), 0.0) << phase["name"];
       EXPECT_GT(phase["wall_seconds_per_simulated_second"].get<double>(), 0.0) << phase["name"];
     }

@@ -2,6 +2,8 @@
 // from the newest checkpoint, and a file-size limit hit mid-run. Neither may lose or repeat a
 // row of any history, nor change the final state by a bit.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 
 #include <csignal>
 #include <random>
@@ -194,14 +196,20 @@ TEST(FaultInjection, AFailedCheckpointWarnsKeepsTheLastGoodOneAndTheRunFinishes)
 
 TEST(Resources, ACaseThatCannotFitIsRefusedAtOnceWithItsEstimate) {
   const fs::path out = scratch_dir("oversize");
-  const auto started = std::chrono::steady_clock::now();
-  const Result r = run_binary({"run", std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_80.json",
-                               "--set", "resolution.dx=1e-4", "--out", out.string()},
-                              out.parent_path() / "oversize.log");
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const fs::path log = out.parent_path() / "oversize.log";
+  const pid_t pid =
+      start_binary({"run", std::string(SLOSHSPH_SOURCE_DIR) + "/cases/wingtank_80.json", "--set",
+                    "resolution.dx=1e-4", "--out", out.string()},
+                   log);
+  ASSERT_GT(pid, 0);
+  int raw = 0;
+  rusage usage{};
+  ASSERT_EQ(wait4(pid, &raw, 0, &usage), pid);
+  const Result r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, file_text(log)};
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_LT(seconds, 1.0) << r.output;
+  // Refused before anything is placed: the 436 GiB case never gets past a few of its MiB
+  // (the bound leaves room for a sanitizer build's shadow memory). Its time is in the README.
+  EXPECT_LT(usage.ru_maxrss, 1024L * 1024L) << "peak resident KiB; " << r.output;
   EXPECT_NE(r.output.find("/resolution/dx: needs about"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("GiB available"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "resolved.json"));

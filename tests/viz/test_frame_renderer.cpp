@@ -98,7 +98,9 @@ TEST(FrameRenderer, SceneWithoutCompartmentsFramesTheDomain) {
   SceneInfo scene = testing::make_test_scene();
   scene.compartments.clear();
   renderer.set_scene(scene);
-  FrameState state = testing::make_frame(testing::load_stored_particles(), scene, 0.0, "run");
+  // The particles outlive the frame, which only views them.
+  const testing::StoredParticles particles = testing::load_stored_particles();
+  const FrameState state = testing::make_frame(particles, scene, 0.0, "run");
   renderer.render(state);
   EXPECT_EQ(renderer.framed_region(), (std::array<double, 4>{-0.1, -0.1, 5.1, 0.6}));
 }
