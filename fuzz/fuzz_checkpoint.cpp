@@ -8,23 +8,33 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <system_error>
 
 #include "sloshsph/checkpoint.hpp"
 
 namespace {
 
-std::filesystem::path scratch_file() {
-  // /dev/shm keeps the millions of writes off the disk where it exists.
-  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm")
-                                        ? "/dev/shm"
-                                        : std::filesystem::temp_directory_path();
-  return dir / ("sloshsph-fuzz-checkpoint-" + std::to_string(::getpid()) + ".h5");
-}
+// One file per fuzzing process, removed when it exits (it lives in memory under /dev/shm).
+struct ScratchFile {
+  std::filesystem::path path;
+  ScratchFile() {
+    // /dev/shm keeps the millions of writes off the disk where it exists.
+    const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm")
+                                          ? "/dev/shm"
+                                          : std::filesystem::temp_directory_path();
+    path = dir / ("sloshsph-fuzz-checkpoint-" + std::to_string(::getpid()) + ".h5");
+  }
+  ~ScratchFile() {
+    std::error_code ignored;
+    std::filesystem::remove(path, ignored);
+  }
+};
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::filesystem::path file = scratch_file();
+  static const ScratchFile scratch;
+  const std::filesystem::path& file = scratch.path;
   std::FILE* out = std::fopen(file.c_str(), "wb");
   if (out == nullptr) return 0;
   const bool written = std::fwrite(data, 1, size, out) == size;
