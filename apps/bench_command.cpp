@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "arguments.hpp"
@@ -14,6 +15,7 @@
 #include "case_lookup.hpp"
 #include "commands.hpp"
 #include "sloshsph/case.hpp"
+#include "sloshsph/checkpoint.hpp"
 #include "sloshsph/run.hpp"
 
 namespace sloshsph::app {
@@ -25,6 +27,7 @@ struct BenchArguments {
   std::uint64_t settle_steps = 200;
   std::uint64_t steps = 100;
   std::vector<int> threads{1, 2};
+  std::optional<std::filesystem::path> from;  // a checkpoint to time from (no settling)
 };
 
 std::vector<int> parse_thread_list(const std::string& text) {
@@ -53,6 +56,8 @@ BenchArguments parse_arguments(const std::vector<std::string>& args) {
       a.settle_steps = std::stoull(c.value());
     } else if (arg == "--threads") {
       a.threads = parse_thread_list(c.value());
+    } else if (arg == "--from") {
+      a.from = c.value();
     } else {
       c.take_positional(case_file);
     }
@@ -101,12 +106,27 @@ int bench_command(const std::vector<std::string>& args) {
     const std::size_t fluid = run.state().fluid.size();
     std::printf("bench %s: %zu fluid + %zu wall particles, dx = %g m, h = %g m\n",
                 spec.name.c_str(), fluid, run.state().walls.size(), spec.model.dx, spec.model.h);
-    const auto settle_start = Clock::now();
-    if (arguments.settle_steps > 0) run.run({}, arguments.settle_steps);  // 0 would mean no limit
-    std::printf("settled %llu steps in %.2f s (threads %d)\n",
-                static_cast<unsigned long long>(arguments.settle_steps),
-                std::chrono::duration<double>(Clock::now() - settle_start).count(),
-                omp_get_max_threads());
+    if (arguments.from) {
+      // The state where a run spends its time (mid-gust, say) instead of the settle's start.
+      try {
+        run.restore(read_checkpoint(*arguments.from));
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
+        return 2;
+      }
+      std::printf("from %s: phase %s, t = %.6g s\n", arguments.from->string().c_str(),
+                  run.current_phase() < spec.phases.size()
+                      ? spec.phases[run.current_phase()].name.c_str()
+                      : "(all finished)",
+                  run.state().time);
+    } else {
+      const auto settle_start = Clock::now();
+      if (arguments.settle_steps > 0) run.run({}, arguments.settle_steps);  // 0: no limit
+      std::printf("settled %llu steps in %.2f s (threads %d)\n",
+                  static_cast<unsigned long long>(arguments.settle_steps),
+                  std::chrono::duration<double>(Clock::now() - settle_start).count(),
+                  omp_get_max_threads());
+    }
 
     std::printf("%8s %7s %10s %22s %19s %20s\n", "threads", "steps", "wall_s",
                 "particle_steps_per_s", "pairs_per_particle", "pair_evals_per_s");

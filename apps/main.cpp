@@ -42,8 +42,10 @@ const Command kCommands[] = {
 )"},
     {"bench", sloshsph::app::bench_command,
      R"(  sloshsph bench [CASE] [--set key=value ...] [--steps N] [--settle N] [--threads 1,2]
-      Time N steps (default 100, after 200 settling steps) of a case (default wingtank_80)
-      with no output, on each thread count; print rates and peak memory.
+                 [--from CHECKPOINT]
+      Time N steps (default 100, after 200 settling steps, or from the checkpoint's state) of
+      a case (default wingtank_80) with no output, on each thread count; print rates,
+      neighbour-list rebuilds and peak memory.
 )"},
     {"validate", sloshsph::app::validate_command,
      R"(  sloshsph validate [--quick] [--suite all|validation|stress] [--only NAME] [--skip A,B]

@@ -73,4 +73,24 @@ inline void add_wall_box(SimulationState<2>& s, const ModelParameters& model, in
   }
 }
 
+// `layers` rows of dummy boundary particles (spacing dx, masses rho0 dx^2) outside
+// [0, nx dx] x [0, ny dx], as the scene places them for Adami walls.
+inline void add_boundary_box(SimulationState<2>& s, const ModelParameters& model, int nx, int ny,
+                             int layers) {
+  std::vector<Vec<2>> points;
+  for (int i = -layers; i < nx + layers; ++i) {
+    for (int j = -layers; j < ny + layers; ++j) {
+      if (i >= 0 && i < nx && j >= 0 && j < ny) continue;
+      points.emplace_back((i + 0.5) * model.dx, (j + 0.5) * model.dx);
+    }
+  }
+  s.boundary.resize(points.size());
+  for (std::size_t w = 0; w < points.size(); ++w) {
+    s.boundary.position[w] = points[w];
+    s.boundary.kind[w] = ParticleKind::boundary;
+    s.boundary.mass[w] = model.rho0 * model.dx * model.dx;
+    s.boundary.density[w] = model.rho0;
+  }
+}
+
 }  // namespace sloshsph::testing

@@ -193,5 +193,51 @@ TEST(VerletList, RunsDoNotDependOnTheSkin) {
   }
 }
 
+// The same with Adami dummy boundary particles (no-slip, so that every boundary term runs): the
+// fluid-boundary pairs come from candidates built with the fluid's, and the run is the same
+// bit for bit whether they are found in every step or reused.
+TEST(VerletList, AdamiBoundaryRunsDoNotDependOnTheSkin) {
+  ModelParameters model = block_model(KernelType::cubic_spline);
+  model.wall_model = WallModel::adami;
+  model.no_slip = true;
+  const BodyForce<2> gravity(Vec<2>(0.0, -9.81),
+                             {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>()});
+  BlowUpGuard<2> lenient;
+  lenient.max_density_deviation = 1.0;
+  std::vector<SimulationState<2>> results;
+  std::vector<std::uint64_t> builds;
+  for (const double skin_over_h : {0.0, 0.1, 0.3}) {
+    TimeStepControl control;
+    control.reorder_every = 11;
+    control.neighbour_skin_over_h = skin_over_h;
+    SimulationState<2> s = testing::jittered_block(29, model, 30, 20, 0.5);
+    testing::add_boundary_box(s, model, 30, 20, 3);
+    Integrator<2> integrator(model, control, lenient);
+    integrator.initialise(s, gravity);
+    for (int step = 0; step < 30; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
+    results.push_back(s);
+    builds.push_back(integrator.rates().neighbours().build_count());
+  }
+  EXPECT_EQ(builds[0], 31u);
+  EXPECT_LT(builds[2], 10u);
+  double largest_force = 0.0;
+  for (std::size_t r = 1; r < results.size(); ++r) {
+    const auto& a = results[0];
+    const auto& b = results[r];
+    for (std::size_t i = 0; i < a.fluid.size(); ++i) {
+      ASSERT_EQ(a.fluid.position[i], b.fluid.position[i]) << "skin " << r;
+      ASSERT_EQ(a.fluid.velocity[i], b.fluid.velocity[i]) << "skin " << r;
+      ASSERT_EQ(a.fluid.density[i], b.fluid.density[i]) << "skin " << r;
+    }
+    for (std::size_t w = 0; w < a.boundary.size(); ++w) {
+      ASSERT_EQ(a.boundary.pressure[w], b.boundary.pressure[w]);
+      ASSERT_EQ(a.boundary.velocity[w], b.boundary.velocity[w]);
+      ASSERT_EQ(a.boundary.wall_force[w], b.boundary.wall_force[w]);
+      largest_force = std::max(largest_force, a.boundary.wall_force[w].norm());
+    }
+  }
+  EXPECT_GT(largest_force, 0.0) << "the boundary took part";
+}
+
 }  // namespace
 }  // namespace sloshsph

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <type_traits>
 #include <variant>
 
@@ -26,19 +27,84 @@ PeriodicFlag periodic_flag(const PeriodicBox<Dim>& box) {
 }  // namespace
 
 template <int Dim>
-void BoundaryModel<Dim>::index(const ParticleSet<Dim>& boundary) {
+void BoundaryModel<Dim>::index(const ParticleSet<Dim>& boundary, double reach) {
   empty_ = boundary.size() == 0;
   cells_.set_periodic(box_);
-  cells_.build(boundary.position, model_.support());
+  cells_.build(boundary.position, reach);
+}
+
+template <int Dim>
+void BoundaryModel<Dim>::build_pairs(const std::vector<Vec<Dim>>& fluid_positions,
+                                     const ParticleSet<Dim>& boundary, double reach) {
+  std::visit(
+      [&](auto periodic) {
+        build_pairs_with<decltype(periodic)::value>(fluid_positions, boundary, reach);
+      },
+      periodic_flag(box_));
+}
+
+template <int Dim>
+template <bool P>
+void BoundaryModel<Dim>::build_pairs_with(const std::vector<Vec<Dim>>& fluid_positions,
+                                          const ParticleSet<Dim>& boundary, double reach) {
+  const std::size_t n = fluid_positions.size();
+  const std::size_t nw = boundary.size();
+  const double reach2 = reach * reach;
+  fluid_start_.assign(n + 1, 0);
+  boundary_start_.assign(nw + 1, 0);
+  fluid_pairs_.clear();
+  boundary_pairs_.clear();
+  if (empty_ || nw == 0) return;
+  if (cells_.cell_size() < reach)
+    throw std::logic_error("boundary pairs: cells smaller than the reach");
+  const Vec<Dim>* x = fluid_positions.data();
+  const Vec<Dim>* xw = boundary.position.data();
+  auto for_each_pair = [&](std::size_t a, auto&& visit) {
+    cells_.for_each_candidate(x[a], [&](Index w) {
+      if (pair_vector<P>(box_, x[a], xw[w]).squaredNorm() < reach2) visit(w);
+    });
+  };
+  // Count, place, then sort each (short) row: the order of the cells is not the index order.
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    std::uint32_t count = 0;
+    for_each_pair(a, [&](Index) { ++count; });
+    fluid_start_[a + 1] = count;
+  }
+  for (std::size_t a = 0; a < n; ++a) fluid_start_[a + 1] += fluid_start_[a];
+  fluid_pairs_.resize(fluid_start_[n]);
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    Index* row = fluid_pairs_.data() + fluid_start_[a];
+    std::uint32_t used = 0;
+    for_each_pair(a, [&](Index w) { row[used++] = w; });
+    std::sort(row, row + used);
+  }
+  // The transpose, filled in ascending fluid order.
+  for (const Index w : fluid_pairs_) ++boundary_start_[w + 1];
+  for (std::size_t w = 0; w < nw; ++w) boundary_start_[w + 1] += boundary_start_[w];
+  boundary_pairs_.resize(fluid_pairs_.size());
+  std::vector<std::uint32_t> fill(boundary_start_.begin(), boundary_start_.end() - 1);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::uint32_t k = fluid_start_[a]; k < fluid_start_[a + 1]; ++k)
+      boundary_pairs_[fill[fluid_pairs_[k]]++] = static_cast<Index>(a);
+  }
+}
+
+template <int Dim>
+void BoundaryModel<Dim>::check_pairs(std::size_t fluid_count, std::size_t boundary_count) const {
+  if (fluid_start_.size() != fluid_count + 1 || boundary_start_.size() != boundary_count + 1)
+    throw std::logic_error("boundary: the fluid-boundary pairs are stale");
 }
 
 template <int Dim>
 void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleSet<Dim>& fluid,
-                                     const CellList<Dim>& fluid_cells,
                                      const Vec<Dim>& body_force) const {
+  if (empty_) return;
+  check_pairs(fluid.size(), boundary.size());
   std::visit(
       [&](const auto& k, auto periodic) {
-        extrapolate_with<decltype(periodic)::value>(k, boundary, fluid, fluid_cells, body_force);
+        extrapolate_with<decltype(periodic)::value>(k, boundary, fluid, body_force);
       },
       make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
 }
@@ -47,7 +113,6 @@ template <int Dim>
 template <bool P, class K>
 void BoundaryModel<Dim>::extrapolate_with(const K& k, ParticleSet<Dim>& boundary,
                                           const ParticleSet<Dim>& fluid,
-                                          const CellList<Dim>& fluid_cells,
                                           const Vec<Dim>& body_force) const {
   const double support2 = model_.support() * model_.support();
   const std::size_t n = boundary.size();
@@ -58,15 +123,16 @@ void BoundaryModel<Dim>::extrapolate_with(const K& k, ParticleSet<Dim>& boundary
     const Vec<Dim> xw = boundary.position[w];
     double weight = 0.0, pressure = 0.0;
     Vec<Dim> velocity = Vec<Dim>::Zero();
-    fluid_cells.for_each_candidate(xw, [&](Index f) {
+    for (std::uint32_t j = boundary_start_[w]; j < boundary_start_[w + 1]; ++j) {
+      const Index f = boundary_pairs_[j];
       const Vec<Dim> r_wf = pair_vector<P>(box_, xw, fluid.position[f]);
       const double r2 = r_wf.squaredNorm();
-      if (r2 >= support2) return;
+      if (r2 >= support2) continue;
       const double wf = k.value(std::sqrt(r2));
       weight += wf;
       pressure += (fluid.pressure[f] + fluid.density[f] * body_force.dot(r_wf)) * wf;
       if (viscous) velocity += wf * fluid.velocity[f];
-    });
+    }
     if (pressure_coupled) {
       // No tension at a wall: fuel does not stick to the skins.
       const double p = weight > 0.0 ? std::max(0.0, pressure / weight) : 0.0;
@@ -83,6 +149,7 @@ template <int Dim>
 void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid,
                                           const ParticleSet<Dim>& boundary) const {
   if (empty_ || !pressure_coupled()) return;
+  check_pairs(fluid.size(), boundary.size());
   std::visit(
       [&](const auto& k, auto periodic) {
         add_density_rate_with<decltype(periodic)::value>(k, fluid, boundary);
@@ -101,29 +168,33 @@ void BoundaryModel<Dim>::add_density_rate_with(const K& k, ParticleSet<Dim>& flu
   for (std::size_t a = 0; a < n; ++a) {
     const Vec<Dim> xa = fluid.position[a];
     const Vec<Dim> va = fluid.velocity[a];
+    const std::uint32_t begin = fluid_start_[a], end = fluid_start_[a + 1];
+    if (begin == end) continue;
     double rate = 0.0;
-    cells_.for_each_candidate(xa, [&](Index w) {
+    for (std::uint32_t j = begin; j < end; ++j) {
+      const Index w = fluid_pairs_[j];
       const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
       PairScalars<double> p{};
       p.r2 = r_aw.squaredNorm();
-      if (p.r2 >= support2) return;
+      if (p.r2 >= support2) continue;
       p.factor = k.factor(std::sqrt(p.r2));
       p.v_dot_r = va.dot(r_aw);  // wall at rest
       p.m_b = boundary.mass[w];
       rate += continuity.density_rate(p);
-    });
+    }
     fluid.density_rate[a] += rate;
   }
 }
 
 template <int Dim>
-void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
-                                          const CellList<Dim>& fluid_cells) const {
+void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid,
+                                          ParticleSet<Dim>& boundary) const {
   if (empty_) return;
   if (!pressure_coupled() && !viscous()) return;
+  check_pairs(fluid.size(), boundary.size());
   std::visit(
       [&](const auto& k, auto periodic) {
-        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary, fluid_cells);
+        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary);
       },
       make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
 }
@@ -131,8 +202,7 @@ void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<D
 template <int Dim>
 template <bool P, class K>
 void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& fluid,
-                                               ParticleSet<Dim>& boundary,
-                                               const CellList<Dim>& fluid_cells) const {
+                                               ParticleSet<Dim>& boundary) const {
   const bool pressure_coupled = this->pressure_coupled();
   const bool viscous = this->viscous();
   const double support2 = model_.support() * model_.support();
@@ -172,19 +242,22 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
   const std::size_t nw = boundary.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t begin = fluid_start_[a], end = fluid_start_[a + 1];
+    if (begin == end) continue;
     const Vec<Dim> xa = fluid.position[a];
     Vec<Dim> acceleration = Vec<Dim>::Zero();
-    cells_.for_each_candidate(xa, [&](Index w) {
+    for (std::uint32_t j = begin; j < end; ++j) {
+      const Index w = fluid_pairs_[j];
       const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
       const double r2 = r_aw.squaredNorm();
-      if (r2 >= support2) return;
+      if (r2 >= support2) continue;
       const double factor = k.factor(std::sqrt(r2));
       const Coefficients c = coefficients(a, w, r2, factor);
       acceleration += (boundary.mass[w] * c.gradient * factor) * r_aw;
       if (viscous)
         acceleration +=
             (boundary.mass[w] * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
-    });
+    }
     fluid.acceleration[a] += acceleration;
   }
   // The same pairs from the boundary side (gather, no atomics): the reaction force.
@@ -192,17 +265,18 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
   for (std::size_t w = 0; w < nw; ++w) {
     const Vec<Dim> xw = boundary.position[w];
     Vec<Dim> force = Vec<Dim>::Zero();
-    fluid_cells.for_each_candidate(xw, [&](Index a) {
+    for (std::uint32_t j = boundary_start_[w]; j < boundary_start_[w + 1]; ++j) {
+      const Index a = boundary_pairs_[j];
       const Vec<Dim> r_aw = pair_vector<P>(box_, fluid.position[a], xw);
       const double r2 = r_aw.squaredNorm();
-      if (r2 >= support2) return;
+      if (r2 >= support2) continue;
       const double factor = k.factor(std::sqrt(r2));
       const Coefficients c = coefficients(a, w, r2, factor);
       // Minus the pair's contribution to a's momentum, times m_a.
       const double pair_mass = fluid.mass[a] * boundary.mass[w];
       force -= (pair_mass * c.gradient * factor) * r_aw;
       if (viscous) force -= (pair_mass * c.velocity) * (fluid.velocity[a] - boundary.velocity[w]);
-    });
+    }
     boundary.wall_force[w] = force;
   }
 }

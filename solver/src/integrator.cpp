@@ -34,6 +34,7 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
     // neighbour candidates do.
     wall_cells_.build(state.walls.position,
                       rates_.wall_interaction_radius() + 0.5 * neighbour_skin());
+    boundary_.index(state.boundary, boundary_reach());
     walls_indexed_ = true;
   }
   if (reorder_step(state)) {
@@ -47,6 +48,9 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
   fluid_cells_.build(state.fluid.position, model_.support() + neighbour_skin(),
                      fluid_cells_per_support);
   rates_.build_neighbours(state.fluid, fluid_cells_, neighbour_skin());
+  // The boundary does not move: its pairs within the support stay among these candidates
+  // while no fluid particle has moved half the skin, the fluid candidates' own condition.
+  boundary_.build_pairs(state.fluid.position, state.boundary, boundary_reach());
   neighbours_step_ = state.step;
   neighbours_particles_ = state.fluid.size();
   neighbours_built_ = true;
@@ -64,11 +68,6 @@ void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
     rebuild_neighbours(state);
     return;
   }
-  // The Adami boundary gathers from the fluid cells on the current positions.
-  if (state.boundary.size() > 0) {
-    fluid_cells_.build(state.fluid.position, model_.support() + neighbour_skin(),
-                       fluid_cells_per_support);
-  }
   rates_.refresh_neighbours(state.fluid);
   neighbours_step_ = state.step;
   neighbours_particles_ = state.fluid.size();
@@ -80,12 +79,12 @@ void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Di
   if (box_.any()) wrap_positions(state.fluid);
   update_pressure(state.fluid);
   guard_.check_positions(state);
+  walls_indexed_ = false;  // the walls and boundary of this state
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
-  boundary_.index(state.boundary);
-  boundary_.extrapolate(state.boundary, state.fluid, fluid_cells_, b);
+  boundary_.extrapolate(state.boundary, state.fluid, b);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
-  boundary_.add_acceleration(state.fluid, state.boundary, fluid_cells_);
+  boundary_.add_acceleration(state.fluid, state.boundary);
   rates_.evaluate_density_rate(state.fluid, b);
   boundary_.add_density_rate(state.fluid, state.boundary);
   guard_.check(state);
@@ -173,9 +172,9 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
     update_neighbours(state);
   }
   const Vec<Dim> b = body_force.at(state.time);
-  boundary_.extrapolate(state.boundary, state.fluid, fluid_cells_, b);
+  boundary_.extrapolate(state.boundary, state.fluid, b);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
-  boundary_.add_acceleration(state.fluid, state.boundary, fluid_cells_);
+  boundary_.add_acceleration(state.fluid, state.boundary);
   half_kick(state.fluid, 0.5 * dt);
   state.dt = dt;
   state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;

@@ -51,8 +51,7 @@ class Integrator {
 
   const RateEvaluator<Dim>& rates() const { return rates_; }
   const TaitEos& eos() const { return eos_; }
-  // Built on the current positions after rebuild_neighbours, or in every step with boundary
-  // particles; otherwise on those of the last rebuild.
+  // Built on the positions of the last rebuild_neighbours.
   const CellList<Dim>& fluid_cells() const { return fluid_cells_; }
 
   // The stages of step(), public so that benchmarks can time them one by one.
@@ -68,10 +67,11 @@ class Integrator {
   void rebuild_neighbours(SimulationState<Dim>& state);
   // What a step does after the drift: rebuild_neighbours on reorder steps and when a particle
   // has moved half the skin since the candidates were found; otherwise only the list is
-  // refreshed from the candidates (and the fluid cell list rebuilt when boundary particles
-  // need it). The resulting list is the same either way.
+  // refreshed from the candidates. The resulting list is the same either way.
   void update_neighbours(SimulationState<Dim>& state);
   double neighbour_skin() const { return control_.neighbour_skin_over_h * model_.h; }
+  // Radius of the fluid-boundary pair candidates: the support plus half the skin.
+  double boundary_reach() const { return model_.support() + 0.5 * neighbour_skin(); }
 
  private:
   bool reorder_step(const SimulationState<Dim>& state) const;
