@@ -164,6 +164,7 @@ TEST(Forces, RiemannDissipationActsOnlyUnderCompressionAndIsLowForSlowApproach) 
   PairScalars<double> p{};
   p.r2 = 1e-4;
   p.r = 0.01;
+  p.inverse_r = 100.0;
   p.rho_a = p.rho_b = 1000.0;
   p.inverse_rho_a = p.inverse_rho_b = 1e-3;
   const double rho_sum = 2000.0;
@@ -193,19 +194,24 @@ TEST(Forces, TermsGiveTheSameBitsOnLanesAsOnScalars) {
   for (int j = 0; j < 4; ++j) {
     PairScalars<double>& p = scalars[static_cast<std::size_t>(j)];
     const double r2 = 1e-4 * (1.0 + 0.5 * u(random));
-    p = {r2,
-         std::sqrt(r2),
-         -3e5 * (1.0 + 0.5 * u(random)),
-         1e-3 * u(random),
-         0.1,
-         1000.0 + 5.0 * u(random),
-         1000.0 + 5.0 * u(random),
-         2e-3 * u(random),
-         2e-3 * u(random),
-         1e-3,
-         1e-3};
+    p = {};
+    p.r2 = r2;
+    p.r = std::sqrt(r2);
+    p.inverse_r = 1.0 / p.r;
+    p.factor = -3e5 * (1.0 + 0.5 * u(random));
+    p.v_dot_r = 1e-3 * u(random);
+    p.m_b = 0.1;
+    p.rho_a = 1000.0 + 5.0 * u(random);
+    p.rho_b = 1000.0 + 5.0 * u(random);
+    p.volume_b = p.m_b / p.rho_b;
+    p.pressure_a = 2e-3 * u(random);
+    p.pressure_b = 2e-3 * u(random);
+    p.inverse_rho_a = 1e-3;
+    p.inverse_rho_b = 1e-3;
     lanes.r2[j] = p.r2;
     lanes.r[j] = p.r;
+    lanes.inverse_r[j] = p.inverse_r;
+    lanes.volume_b[j] = p.volume_b;
     lanes.factor[j] = p.factor;
     lanes.v_dot_r[j] = p.v_dot_r;
     lanes.m_b[j] = p.m_b;

@@ -72,6 +72,7 @@ ReferenceRates reference_rates(const SimulationState<2>& s, const ModelParameter
       p.inverse_rho_a = 1.0 / p.rho_a;
       p.inverse_rho_b = 1.0 / p.rho_b;
       p.m_b = f.mass[b];
+      p.volume_b = p.m_b / p.rho_b;
       const auto c = terms.coefficients<Dissipation::monaghan, true>(p);
       for (const Vec<2>& term : {Vec<2>((p.m_b * c.pressure * p.factor) * r_ab),
                                  Vec<2>((p.m_b * c.artificial * p.factor) * r_ab),

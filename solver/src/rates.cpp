@@ -41,7 +41,6 @@ namespace {
 using Lanes = double __attribute__((vector_size(4 * sizeof(double))));
 using HalfLanes = double __attribute__((vector_size(2 * sizeof(double))));
 constexpr std::uint32_t lane_count = 4;
-constexpr double tiny_q = std::numeric_limits<double>::min();
 
 bool cpu_has_avx2() {
 #ifdef SLOSHSPH_AVX2_CLONES
@@ -59,23 +58,26 @@ bool cpu_has_avx2() {
 // (each loop takes the square root its own way). W(0) is each kernel's normalisation sigma.
 struct CubicSplineFactor {
   double inverse_h;
-  double scale;  // sigma / h^2
+  double scale;  // sigma / h, sigma = W(0): the factor (dW/dr) / r is scale dW/dq / r
   template <int Dim>
   explicit CubicSplineFactor(const CubicSplineKernel<Dim>& k)
-      : inverse_h(1.0 / k.h), scale(k.value(0.0) / (k.h * k.h)) {}
-  // dW/dq = 3 max(1 - q, 0)^2 - 3/4 (2 - q)^2 over the whole support. At q = 0 (coincident
-  // particles) dW/dq is exactly 0, and so is the factor.
+      : inverse_h(1.0 / k.h), scale(k.value(0.0) / k.h) {}
+  // dW/dq = 3 max(1 - q, 0)^2 - 3/4 (2 - q)^2 over the whole support, over r through the
+  // pair's inverse distance (shared with the Riemann term: one division). At
+  // q = 0 (coincident particles) dW/dq is exactly 0, and so is the factor.
   template <class T>
-  SLOSHSPH_INLINE T of_distance(const T& r) const {
+  SLOSHSPH_INLINE T of_distance(const T& r, const T& inverse_r) const {
     const T zero{};
-    const T tiny = zero + tiny_q;
     const T q = r * inverse_h;
     T inner = 1.0 - q;
     inner = inner > zero ? inner : zero;
     const T outer = 2.0 - q;
-    return scale * (3.0 * (inner * inner) - 0.75 * (outer * outer)) / (q > tiny ? q : tiny);
+    return scale * (3.0 * (inner * inner) - 0.75 * (outer * outer)) * inverse_r;
   }
-  double operator()(double r2) const { return of_distance(std::sqrt(r2)); }
+  double operator()(double r2) const {
+    const double r = std::sqrt(r2);
+    return of_distance(r, inverse_distance(r));
+  }
 };
 
 struct WendlandC2Factor {
@@ -85,11 +87,14 @@ struct WendlandC2Factor {
   explicit WendlandC2Factor(const WendlandC2Kernel<Dim>& k)
       : half_inverse_h(0.5 / k.h), scale(-5.0 * k.value(0.0) / (k.h * k.h)) {}
   template <class T>
-  SLOSHSPH_INLINE T of_distance(const T& r) const {
+  SLOSHSPH_INLINE T of_distance(const T& r, const T& /*inverse_r*/) const {
     const T t = 1.0 - r * half_inverse_h;  // 1 - q / 2, positive in the support
     return scale * t * t * t;
   }
-  double operator()(double r2) const { return of_distance(std::sqrt(r2)); }
+  double operator()(double r2) const {
+    const double r = std::sqrt(r2);
+    return of_distance(r, r);
+  }
 };
 
 template <int Dim>
@@ -128,18 +133,21 @@ struct DensityTerms {
 template <int Dim>
 PairScalars<double> momentum_scalars(const FluidArrays<Dim>& f, std::size_t a, Index b,
                                      const Vec<Dim>& r_ab, const Vec<Dim>& v_ab, double r2,
-                                     double r, double factor) {
-  return {r2,
-          r,
-          factor,
-          v_ab.dot(r_ab),
-          f.m[b],
-          f.rho[a],
-          f.rho[b],
-          f.pressure_over_rho2[a],
-          f.pressure_over_rho2[b],
-          f.inverse_density[a],
-          f.inverse_density[b]};
+                                     double r, double inverse_r, double factor) {
+  PairScalars<double> p{};
+  p.r2 = r2;
+  p.r = r;
+  p.inverse_r = inverse_r;
+  p.factor = factor;
+  p.v_dot_r = v_ab.dot(r_ab);
+  p.m_b = f.m[b];
+  p.rho_a = f.rho[a];
+  p.rho_b = f.rho[b];
+  p.pressure_a = f.pressure_over_rho2[a];
+  p.pressure_b = f.pressure_over_rho2[b];
+  p.inverse_rho_a = f.inverse_density[a];
+  p.inverse_rho_b = f.inverse_density[b];
+  return p;
 }
 
 // Any dimension, one pair at a time: the sum over a's neighbours of the momentum terms
@@ -162,8 +170,9 @@ Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Ne
     const VecD v_ab = va - f.v[b];
     const double r2 = r_ab.squaredNorm();
     const double r = std::sqrt(r2);
-    const double factor = kernel.of_distance(r);  // grad_a W = factor r_ab
-    const PairScalars<double> p = momentum_scalars(f, a, b, r_ab, v_ab, r2, r, factor);
+    const double inverse_r = inverse_distance(r);
+    const double factor = kernel.of_distance(r, inverse_r);  // grad_a W = factor r_ab
+    const PairScalars<double> p = momentum_scalars(f, a, b, r_ab, v_ab, r2, r, inverse_r, factor);
     const MomentumCoefficients<double> c = terms.coefficients<Damping, Laminar>(p);
     if constexpr (Corrected) {
       const VecD corrected = (0.5 * factor) * ((f.correction[a] + f.correction[b]) * r_ab);
@@ -199,6 +208,7 @@ double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neig
     p.v_dot_r = v_ab.dot(r_ab);
     p.m_b = f.m[b];
     p.rho_b = f.rho[b];
+    p.volume_b = p.m_b / p.rho_b;
     rate += terms.continuity.density_rate(p);
     if constexpr (Diffuse != DiffusionLoop::none) {
       double difference = f.rho[a] - p.rho_b;
@@ -227,9 +237,10 @@ enum PackedField : std::size_t {
   packed_vy,
   packed_m,
   packed_rho,
-  packed_pressure,  // P / rho^2
+  packed_pressure,  // P / rho^2 (momentum rows); m / rho (density rows)
   packed_inverse_rho,
 };
+constexpr std::size_t packed_volume = packed_pressure;
 
 struct PairGroup {
   Index b[lane_count];
@@ -282,7 +293,8 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
 }
 
 // Fills the packed rows from fluid: positions, velocities, masses and densities, and with
-// Pressures also P / rho^2 and 1 / rho. Returns the first row, aligned to 64 bytes.
+// Pressures also P / rho^2 and 1 / rho (without, m / rho). Returns the first row, aligned to 64
+// bytes.
 template <bool Pressures>
 double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage) {
   const std::size_t n = fluid.size();
@@ -308,7 +320,7 @@ double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage) {
       row[packed_pressure] = p[a] * inverse * inverse;
       row[packed_inverse_rho] = inverse;
     } else {
-      row[packed_pressure] = 0.0;
+      row[packed_volume] = m[a] / rho[a];  // the diffusion's V_b, divided once per particle
       row[packed_inverse_rho] = 0.0;
     }
   }

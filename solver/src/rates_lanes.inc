@@ -21,11 +21,13 @@ SLOSHSPH_INLINE void lanes_sqrt(const Lanes& in, Lanes& out) {
 }
 
 // The kernel factors of CubicSplineFactor / WendlandC2Factor in lanes: this copy's square root,
-// then the factors' own formulas.
+// the inverse distance, then the factors' own formulas.
 template <class Factor>
-SLOSHSPH_INLINE void kernel_factor(const Factor& k, const Lanes& r2, Lanes& r, Lanes& out) {
+SLOSHSPH_INLINE void kernel_factor(const Factor& k, const Lanes& r2, Lanes& r, Lanes& inverse_r,
+                                   Lanes& out) {
   lanes_sqrt(r2, r);
-  out = k.of_distance(r);
+  inverse_r = inverse_distance(r);
+  out = k.of_distance(r, inverse_r);
 }
 
 template <bool Padded>
@@ -97,7 +99,7 @@ SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, c
   const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
   const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   p.r2 = rx * rx + ry * ry;
-  kernel_factor(kernel, p.r2, p.r, p.factor);
+  kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
   if constexpr (Padded) p.factor *= g.keep;
   p.v_dot_r = vx * rx + vy * ry;
   broadcast(row_a[packed_rho], p.rho_a);
@@ -122,13 +124,13 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, cons
                                    const DensityTerms& terms, double gx, double gy,
                                    const Factor& kernel, Lanes& rate) {
   PairScalars<Lanes> p;
-  Lanes xb, yb, vxb, vyb, unused0, unused1;
+  Lanes xb, yb, vxb, vyb, unused;
   gather_half(packed, g, 0, xb, yb, vxb, vyb);
-  gather_half(packed, g, 1, p.m_b, p.rho_b, unused0, unused1);
+  gather_half(packed, g, 1, p.m_b, p.rho_b, p.volume_b, unused);
   const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
   const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   p.r2 = rx * rx + ry * ry;
-  kernel_factor(kernel, p.r2, p.r, p.factor);
+  kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
   if constexpr (Padded) p.factor *= g.keep;
   p.v_dot_r = vx * rx + vy * ry;
   rate += terms.continuity.density_rate(p);

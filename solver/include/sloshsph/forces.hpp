@@ -19,14 +19,23 @@ namespace sloshsph {
 
 template <class T>
 struct PairScalars {
-  T r2;       // |x_a - x_b|^2
-  T r;        // |x_a - x_b| (momentum terms only)
-  T factor;   // (dW/dr) / r: grad_a W_ab = factor r_ab
-  T v_dot_r;  // (v_a - v_b) . (x_a - x_b)
+  T r2;         // |x_a - x_b|^2
+  T r;          // |x_a - x_b| (momentum terms only)
+  T inverse_r;  // 1 / max(r, 1e-300), shared by the kernel factor and the Riemann term
+  T factor;     // (dW/dr) / r: grad_a W_ab = factor r_ab
+  T v_dot_r;    // (v_a - v_b) . (x_a - x_b)
   T m_b, rho_a, rho_b;
+  T volume_b;                // m_b / rho_b (density terms only)
   T pressure_a, pressure_b;  // P / rho^2 (momentum terms only)
   T inverse_rho_a, inverse_rho_b;
 };
+
+// 1 / r, finite at r = 0 (coincident particles, where every term it enters has a zero factor).
+template <class T>
+SLOSHSPH_TERM T inverse_distance(const T& r) {
+  const T tiny = T{} + 1e-300;
+  return 1.0 / (r > tiny ? r : tiny);
+}
 
 template <class T>
 SLOSHSPH_TERM T negative_part(const T& x) {
@@ -88,9 +97,8 @@ struct RiemannDissipation {
   template <class T>
   SLOSHSPH_TERM T gradient(const PairScalars<T>& p, const T& rho_sum) const {
     const T zero{};
-    const T tiny = zero + 1e-300;
     // max(U_L - U_R, 0)
-    const T approach = -negative_part(p.v_dot_r) / (p.r > tiny ? p.r : tiny);
+    const T approach = -negative_part(p.v_dot_r) * p.inverse_r;
     T beta = limiter * approach;
     const T c0 = zero + sound_speed;
     beta = beta < c0 ? beta : c0;
@@ -122,7 +130,7 @@ struct DensityDiffusion {
   double eps2;
   template <class T>
   SLOSHSPH_TERM T density_rate(const PairScalars<T>& p, const T& difference) const {
-    return coefficient * difference * p.factor * p.r2 / (p.r2 + eps2) * (p.m_b / p.rho_b);
+    return coefficient * difference * p.factor * p.r2 / (p.r2 + eps2) * p.volume_b;
   }
 };
 
