@@ -35,6 +35,8 @@ struct StageFixture {
   ParticleSet<2> scratch;
   std::unique_ptr<RateEvaluator<2>> rates;
   std::unique_ptr<Integrator<2>> integrator;
+  std::unique_ptr<BoundaryModel<2>> boundary;  // Adami dummy particles, when the case has them
+  ParticleSet<2> boundary_fluid;  // a copy of the fluid the boundary stages add their rates to
   BlowUpGuard<2> guard;
   double dt = 0.0;
 };
@@ -42,7 +44,8 @@ struct StageFixture {
 void prepare(StageFixture& f, const BenchOptions& options) {
   Json document = load_json_file(options.case_file);
   for (const auto& o : options.overrides) apply_override(document, o);
-  f.spec = parse_case(document, std::filesystem::path(options.case_file).parent_path());
+  f.spec = parse_case(document, std::filesystem::path(options.case_file).parent_path(),
+                      pass_over_in_situ_output());
   {
     // The case's first (damped settling) phase takes the fill off its lattice.
     TankRun run(f.spec);
@@ -64,6 +67,11 @@ void prepare(StageFixture& f, const BenchOptions& options) {
   f.wall_cells.build(f.state.walls.position,
                      f.rates->wall_interaction_radius() + 0.5 * f.integrator->neighbour_skin());
   f.rates->build_neighbours(f.state.fluid, f.fluid_cells, f.integrator->neighbour_skin());
+  f.boundary =
+      std::make_unique<BoundaryModel<2>>(f.spec.model, TaitEos{f.spec.model.rho0, f.spec.model.c0});
+  f.boundary->index(f.state.boundary, f.integrator->boundary_reach());
+  f.boundary->build_pairs(f.state.fluid.position, f.state.boundary, f.integrator->boundary_reach());
+  f.boundary_fluid = f.state.fluid;
   const double n = static_cast<double>(f.state.fluid.size());
   std::printf(
       "stage bench %s: %zu fluid + %zu wall particles after %llu settling steps, %.2f pairs and "
@@ -114,6 +122,21 @@ void register_stages(StageFixture& f) {
     x.rates->evaluate_acceleration(x.state.fluid, x.state.walls, x.wall_cells,
                                    x.body_force.at(0.0));
   });
+  if (f.state.boundary.size() > 0) {
+    add_stage("boundary_pairs", f, [](StageFixture& x) {
+      x.boundary->build_pairs(x.state.fluid.position, x.state.boundary,
+                              x.integrator->boundary_reach());
+    });
+    add_stage("boundary_extrapolate", f, [](StageFixture& x) {
+      x.boundary->extrapolate(x.state.boundary, x.state.fluid, x.body_force.at(0.0));
+    });
+    add_stage("boundary_density_rate", f, [](StageFixture& x) {
+      x.boundary->add_density_rate(x.boundary_fluid, x.state.boundary);
+    });
+    add_stage("boundary_acceleration", f, [](StageFixture& x) {
+      x.boundary->add_acceleration(x.boundary_fluid, x.state.boundary);
+    });
+  }
   add_stage("half_kick", f, [](StageFixture& x) { x.integrator->half_kick(x.state.fluid, 0.0); });
   add_stage("drift_and_pressure", f,
             [](StageFixture& x) { x.integrator->drift(x.state.fluid, 0.0); });

@@ -384,6 +384,16 @@ void RateEvaluator<Dim>::build_neighbours(const ParticleSet<Dim>& fluid,
                                           const CellList<Dim>& fluid_cells, double skin) {
   if (!(skin >= 0.0)) throw std::invalid_argument("neighbour skin must be non-negative");
   skin_ = skin;
+#ifdef SLOSHSPH_AVX2_CLONES
+  if constexpr (Dim == 2) {
+    if (cpu_has_avx2()) {
+      neighbours_.build_candidates(fluid.position, fluid_cells, model_.support() + skin,
+                                   avx2::compact_candidates);
+      refresh_neighbours(fluid);
+      return;
+    }
+  }
+#endif
   neighbours_.build_candidates(fluid.position, fluid_cells, model_.support() + skin);
   refresh_neighbours(fluid);
 }
@@ -589,7 +599,9 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   }
 
   auto run = [&]<DiffusionLoop Loop>(const auto& kernel) {
-#pragma omp parallel for schedule(static)
+  // Chunks go to whichever thread is free: each writes only its own particles, so the
+  // results do not depend on who takes which, and a core slowed by other work takes fewer.
+#pragma omp parallel for schedule(dynamic)
     for (std::size_t c = 0; c < chunk_count; ++c) {
       const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
       if (periodic) {
@@ -751,8 +763,9 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
               }
             };
         // The fluid pairs of each chunk first, then its walls; by chunks of the neighbour
-        // list, so that each chunk's wall contacts come out in fluid order.
-#pragma omp parallel for schedule(static)
+        // list, so that each chunk's wall contacts come out in fluid order. Handed out
+        // dynamically, as in the density loop.
+#pragma omp parallel for schedule(dynamic)
             for (std::size_t c = 0; c < chunk_count; ++c) {
               const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
               if (lanes) {

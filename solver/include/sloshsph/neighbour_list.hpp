@@ -40,7 +40,14 @@ class NeighbourList {
   // Lists, for every point a, the candidates b != a with |x_a - x_b| < radius (the support plus
   // the skin), in ascending order of b, and remembers the points' positions. cells must be
   // built on these points with cell size >= radius / cells_per_radius of their build.
-  void build_candidates(const std::vector<VecD>& points, const CellList<Dim>& cells, double radius);
+  void build_candidates(const std::vector<VecD>& points, const CellList<Dim>& cells,
+                        double radius) {
+    build_candidates(points, cells, radius, compact);
+  }
+  // The same with a compaction (as for refresh below) that tests each row of cells' points.
+  template <class Compact>
+  void build_candidates(const std::vector<VecD>& points, const CellList<Dim>& cells, double radius,
+                        const Compact& compact);
   // Whether some pair within `support` of points may be missing from the candidates, which were
   // built with radius support + skin: true when a point has moved skin / 2 or more since the
   // build (two points then approach by at most the skin), when the point count has changed,
@@ -89,9 +96,9 @@ class NeighbourList {
 
  private:
   // The same with the pair distance of one case: the minimum image when Periodic.
-  template <bool Periodic>
+  template <bool Periodic, class Compact>
   void build_candidates_with(const std::vector<VecD>& points, const CellList<Dim>& cells,
-                             double radius);
+                             double radius, const Compact& compact);
   // compact() with minimum-image distances on the box's periodic axes.
   std::uint32_t compact_periodic(const VecD& xa, const Index* candidate, std::uint32_t count,
                                  const VecD* x, double support2, Index* out) const {
@@ -122,17 +129,20 @@ class NeighbourList {
 };
 
 template <int Dim>
+template <class Compact>
 void NeighbourList<Dim>::build_candidates(const std::vector<VecD>& points,
-                                          const CellList<Dim>& cells, double radius) {
+                                          const CellList<Dim>& cells, double radius,
+                                          const Compact& compact) {
   box_ = cells.box();
-  if (box_.any()) return build_candidates_with<true>(points, cells, radius);
-  build_candidates_with<false>(points, cells, radius);
+  if (box_.any()) return build_candidates_with<true>(points, cells, radius, compact);
+  build_candidates_with<false>(points, cells, radius, compact);
 }
 
 template <int Dim>
-template <bool Periodic>
+template <bool Periodic, class Compact>
 void NeighbourList<Dim>::build_candidates_with(const std::vector<VecD>& points,
-                                               const CellList<Dim>& cells, double radius) {
+                                               const CellList<Dim>& cells, double radius,
+                                               const Compact& compact) {
   const std::size_t n = points.size();
   const double radius2 = radius * radius;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
@@ -146,7 +156,9 @@ void NeighbourList<Dim>::build_candidates_with(const std::vector<VecD>& points,
   const VecD* x = points.data();
   std::uint64_t candidates = 0;
 
-#pragma omp parallel for schedule(static) reduction(+ : candidates)
+  // Chunks are handed out dynamically (each has its own storage; the count is an integer sum),
+  // so that a core slowed by other work takes fewer.
+#pragma omp parallel for schedule(dynamic) reduction(+ : candidates)
   for (std::size_t c = 0; c < chunk_count; ++c) {
     std::vector<Index>& storage = chunks_[c].candidate;
     std::size_t used = 0;
@@ -156,22 +168,36 @@ void NeighbourList<Dim>::build_candidates_with(const std::vector<VecD>& points,
       reference_[a] = xa;
       const std::size_t first = used;
       cells.for_each_candidate_range(xa, [&](Index begin, Index end) {
-        // Room for every candidate, so that the loop below can store before it tests.
-        const std::size_t needed = used + (end - begin);
+        // Room for every candidate and the 4 a SIMD compaction may write past them, so that
+        // the loops below can store before they test.
+        const std::size_t needed = used + (end - begin) + 4;
         if (needed > storage.size()) storage.resize(needed + needed / 8 + 256);  // while growing
         Index* out = storage.data();
-        // Branch-free compaction: each candidate is written, and kept by advancing only when it
-        // lies within the radius (the accept test is unpredictable, so a branch would stall).
-        for (Index k = begin; k < end; ++k) {
-          const Index b = sorted[k];
-          out[used] = b;
-          const double r2 = pair_vector<Periodic>(box_, xa, x[b]).squaredNorm();
-          used += static_cast<std::size_t>((r2 < radius2) & (b != a));
+        if constexpr (Periodic) {
+          // Branch-free compaction with minimum images: each candidate is written, and kept by
+          // advancing only when it lies within the radius (the test is unpredictable).
+          for (Index k = begin; k < end; ++k) {
+            const Index b = sorted[k];
+            out[used] = b;
+            const double r2 = pair_vector<true>(box_, xa, x[b]).squaredNorm();
+            used += static_cast<std::size_t>(r2 < radius2);
+          }
+        } else {
+          // The refresh's own compaction (four at a time with AVX2): the same exact test.
+          used += compact(xa, sorted + begin, end - begin, x, radius2, out + used);
         }
       });
+      Index* list = storage.data();
+      // a itself was kept (at distance 0); it is no candidate of its own.
+      for (std::size_t i = first; i < used; ++i) {
+        if (list[i] == static_cast<Index>(a)) {
+          std::copy(list + i + 1, list + used, list + i);
+          --used;
+          break;
+        }
+      }
       // Ascending order: an insertion sort, which is nearly linear here, because the particles
       // are stored by cell (reordered now and then), so the rows of cells come almost sorted.
-      Index* list = storage.data();
       for (std::size_t i = first + 1; i < used; ++i) {
         const Index value = list[i];
         std::size_t j = i;
@@ -226,7 +252,7 @@ void NeighbourList<Dim>::refresh(const std::vector<VecD>& points, double support
   const VecD* x = points.data();
   std::uint64_t pairs = 0;
 
-#pragma omp parallel for schedule(static) reduction(+ : pairs)
+#pragma omp parallel for schedule(dynamic) reduction(+ : pairs)
   for (std::size_t c = 0; c < chunk_count; ++c) {
     Chunk& chunk = chunks_[c];
     const Index* candidate = chunk.candidate.data();
