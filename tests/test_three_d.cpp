@@ -241,3 +241,85 @@ TEST(ThreeD, IntegratorConservesMomentumAndIsThreadIndependent) {
 
 }  // namespace
 }  // namespace sloshsph
+
+namespace sloshsph {
+namespace {
+
+// A still column in 3-D: nx x ny x nz fluid particles on a lattice in a box of Adami dummy
+// particles (three layers below and around, open at the top), hydrostatic densities to start,
+// settled under gravity with velocity damping. The pressure against rho0 g (H - z) and the
+// boundary's reaction against the fuel's weight: the 3-D wall model and its load bookkeeping.
+TEST(ThreeD, AdamiColumnIsHydrostaticAndCarriesItsWeight) {
+  ModelParameters model = water_model();
+  model.wall_model = WallModel::adami;
+  model.alpha = 0.1;
+  const int nx = 8, ny = 8, nz = 16, layers = 3;
+  const double dx = model.dx, height = nz * dx, g = 9.81;
+  const TaitEos eos{model.rho0, model.c0};
+  SimulationState<3> s;
+  s.fluid.resize(static_cast<std::size_t>(nx * ny * nz));
+  std::vector<Vec<3>> boundary;
+  std::size_t k = 0;
+  for (int i = -layers; i < nx + layers; ++i) {
+    for (int j = -layers; j < ny + layers; ++j) {
+      for (int l = -layers; l < nz; ++l) {
+        const Vec<3> x = dx * Vec<3>(i + 0.5, j + 0.5, l + 0.5);
+        if (i < 0 || i >= nx || j < 0 || j >= ny || l < 0) {
+          boundary.push_back(x);
+          continue;
+        }
+        s.fluid.position[k] = x;
+        s.fluid.velocity[k] = Vec<3>::Zero();
+        s.fluid.density[k] = eos.density(model.rho0 * g * (height - x.z()));
+        s.fluid.pressure[k] = eos.pressure(s.fluid.density[k]);
+        s.fluid.mass[k] = model.rho0 * dx * dx * dx;
+        s.fluid.id[k] = static_cast<std::int64_t>(k);
+        ++k;
+      }
+    }
+  }
+  s.boundary.resize(boundary.size());
+  for (std::size_t w = 0; w < boundary.size(); ++w) {
+    s.boundary.position[w] = boundary[w];
+    s.boundary.kind[w] = ParticleKind::boundary;
+    s.boundary.mass[w] = model.rho0 * dx * dx * dx;
+    s.boundary.density[w] = model.rho0;
+  }
+  const BodyForce<3> gravity(Vec<3>(0.0, 0.0, -g),
+                             {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>(),
+                              std::make_shared<ZeroSignal>()});
+  BlowUpGuard<3> guard;
+  guard.rho0 = model.rho0;
+  guard.max_density_deviation = 0.05;
+  Integrator<3> integrator(model, TimeStepControl{}, guard);
+  integrator.set_damping_time(0.05);
+  integrator.initialise(s, gravity);
+  while (s.time < 0.5) integrator.step(s, gravity, integrator.stable_dt(s));
+
+  // Below the surface's kernel-deficient layer: p against rho0 g (H - z).
+  double squared = 0.0, fuel_mass = 0.0;
+  int counted = 0;
+  for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+    fuel_mass += s.fluid.mass[a];
+    const double z = s.fluid.position[a].z();
+    if (z > height - 2.0 * model.h) continue;
+    const double exact = model.rho0 * g * (height - z);
+    squared += (s.fluid.pressure[a] - exact) * (s.fluid.pressure[a] - exact);
+    ++counted;
+  }
+  const double foot = model.rho0 * g * height;
+  const double rms_error = std::sqrt(squared / counted) / foot;
+  Vec<3> reaction = Vec<3>::Zero();
+  for (std::size_t w = 0; w < s.boundary.size(); ++w) reaction += s.boundary.wall_force[w];
+  const double weight = fuel_mass * g;
+  std::printf(
+      "3-D Adami column (%zu fluid, %zu boundary particles): pressure RMS error %.4f of "
+      "rho0 g H, boundary reaction %.4f of the weight\n",
+      s.fluid.size(), s.boundary.size(), rms_error, -reaction.z() / weight);
+  EXPECT_LT(rms_error, 0.03);
+  EXPECT_NEAR(-reaction.z() / weight, 1.0, 0.03) << "the floor carries the fuel";
+  EXPECT_LT(std::hypot(reaction.x(), reaction.y()), 1e-6 * weight) << "side walls balance";
+}
+
+}  // namespace
+}  // namespace sloshsph
