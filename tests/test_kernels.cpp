@@ -34,22 +34,25 @@ TEST(Kernels, WendlandIsNormalisedOnALatticeWithWideEnoughSupport) {
   }
 }
 
-template <class KernelT>
+// Integral of W over the plane (Dim 2) or space (Dim 3) by the midpoint rule in r.
+template <int Dim, class KernelT>
 double radial_integral(const KernelT& kernel) {
-  // integral of W over the plane by the midpoint rule in r
   const int steps = 20000;
   const double dr = kernel.support() / steps;
   double sum = 0.0;
   for (int i = 0; i < steps; ++i) {
     const double r = (i + 0.5) * dr;
-    sum += 2.0 * M_PI * r * kernel.value(r) * dr;
+    const double shell = Dim == 2 ? 2.0 * M_PI * r : 4.0 * M_PI * r * r;
+    sum += shell * kernel.value(r) * dr;
   }
   return sum;
 }
 
-TEST(Kernels, IntegrateToOneIn2D) {
-  EXPECT_NEAR(radial_integral(CubicSplineKernel<2>(0.7)), 1.0, 1e-6);
-  EXPECT_NEAR(radial_integral(WendlandC2Kernel<2>(0.7)), 1.0, 1e-6);
+TEST(Kernels, IntegrateToOneIn2DAnd3D) {
+  EXPECT_NEAR(radial_integral<2>(CubicSplineKernel<2>(0.7)), 1.0, 1e-6);
+  EXPECT_NEAR(radial_integral<2>(WendlandC2Kernel<2>(0.7)), 1.0, 1e-6);
+  EXPECT_NEAR(radial_integral<3>(CubicSplineKernel<3>(0.7)), 1.0, 1e-6);
+  EXPECT_NEAR(radial_integral<3>(WendlandC2Kernel<3>(0.7)), 1.0, 1e-6);
 }
 
 template <class KernelT>

@@ -1,7 +1,7 @@
-// The solver core in three dimensions (issue 17's unit tests): kernel normalisation and
-// gradient moments on a lattice, the neighbour search against brute force, and momentum
-// conservation of the pair forces and of the integrator. Until the 3-D scene exists these are
-// the only runs of RateEvaluator<3> and Integrator<3>.
+// The solver core in three dimensions (issue 17's unit tests; the kernels' 3-D integrals are in
+// test_kernels.cpp): kernel sums and gradient moments on a lattice, the neighbour search against
+// brute force, and momentum conservation of the pair forces and of the integrator. Until the 3-D
+// scene exists these are the only runs of RateEvaluator<3> and Integrator<3>.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -18,27 +18,10 @@
 #include "sloshsph/kernels.hpp"
 #include "sloshsph/neighbour_list.hpp"
 #include "sloshsph/rates.hpp"
+#include "test_blocks.hpp"
 
 namespace sloshsph {
 namespace {
-
-template <class KernelT>
-double volume_integral(const KernelT& kernel) {
-  // integral of W over space by the midpoint rule in r
-  const int steps = 20000;
-  const double dr = kernel.support() / steps;
-  double sum = 0.0;
-  for (int i = 0; i < steps; ++i) {
-    const double r = (i + 0.5) * dr;
-    sum += 4.0 * M_PI * r * r * kernel.value(r) * dr;
-  }
-  return sum;
-}
-
-TEST(ThreeD, KernelsIntegrateToOne) {
-  EXPECT_NEAR(volume_integral(CubicSplineKernel<3>(0.7)), 1.0, 1e-6);
-  EXPECT_NEAR(volume_integral(WendlandC2Kernel<3>(0.7)), 1.0, 1e-6);
-}
 
 // Sum of W and moment M = sum_b V_b (x_b - x_a) (x) grad_a W_ab over a cubic lattice of
 // spacing 1 (V_b = 1) around a point at `offset`.
@@ -127,16 +110,9 @@ TEST(ThreeD, NeighbourListMatchesBruteForce) {
   EXPECT_GT(pairs, 10 * points.size()) << "a dense enough cloud to test";
 }
 
+// dx 10 mm, h = 1.3 dx, water-like, Monaghan's alpha and laminar viscosity.
 ModelParameters water_model() {
-  ModelParameters m;
-  m.kernel = KernelType::cubic_spline;
-  m.dx = 0.01;
-  m.h = 0.013;
-  m.rho0 = 1000.0;
-  m.c0 = 20.0;
-  m.alpha = 0.05;
-  m.mu = 1e-3;
-  return m;
+  return testing::block_model(KernelType::cubic_spline, false);
 }
 
 // A jittered cube of fluid with random velocities and densities, no walls.

@@ -153,27 +153,41 @@ TEST(VerletList, RebuildTriggerFiresAtHalfTheSkin) {
   EXPECT_TRUE(no_skin.neighbours_need_rebuild(s.fluid));
 }
 
-// Steps with reused candidates give the run that a search in every step gives, bit for bit,
-// across reorders, and reuse does happen.
-TEST(VerletList, RunsDoNotDependOnTheSkin) {
-  const ModelParameters model = block_model(KernelType::cubic_spline);
+// 30 steps of the state `make_state()` gives under gravity at each skin (0.1 h and 0.3 h after
+// a search in every step), reordered every 11 steps: the final states and the builds.
+struct SkinRuns {
+  std::vector<SimulationState<2>> results;
+  std::vector<std::uint64_t> builds;
+};
+
+template <class MakeState>
+SkinRuns run_at_each_skin(const ModelParameters& model, const MakeState& make_state) {
   const BodyForce<2> gravity(Vec<2>(0.0, -9.81),
                              {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>()});
   BlowUpGuard<2> lenient;
   lenient.max_density_deviation = 1.0;
-  std::vector<SimulationState<2>> results;
-  std::vector<std::uint64_t> builds;
+  SkinRuns runs;
   for (const double skin_over_h : {0.0, 0.1, 0.3}) {
     TimeStepControl control;
     control.reorder_every = 11;
     control.neighbour_skin_over_h = skin_over_h;
-    SimulationState<2> s = jittered_block(23, model);
+    SimulationState<2> s = make_state();
     Integrator<2> integrator(model, control, lenient);
     integrator.initialise(s, gravity);
     for (int step = 0; step < 30; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
-    results.push_back(s);
-    builds.push_back(integrator.rates().neighbours().build_count());
+    runs.results.push_back(s);
+    runs.builds.push_back(integrator.rates().neighbours().build_count());
   }
+  return runs;
+}
+
+// Steps with reused candidates give the run that a search in every step gives, bit for bit,
+// across reorders, and reuse does happen.
+TEST(VerletList, RunsDoNotDependOnTheSkin) {
+  const ModelParameters model = block_model(KernelType::cubic_spline);
+  const SkinRuns runs = run_at_each_skin(model, [&] { return jittered_block(23, model); });
+  const auto& results = runs.results;
+  const auto& builds = runs.builds;
   EXPECT_EQ(builds[0], 31u) << "no skin: a search in every step";
   EXPECT_LE(builds[2], builds[1]);
   EXPECT_LT(builds[2], 10u);
@@ -200,24 +214,13 @@ TEST(VerletList, AdamiBoundaryRunsDoNotDependOnTheSkin) {
   ModelParameters model = block_model(KernelType::cubic_spline);
   model.wall_model = WallModel::adami;
   model.no_slip = true;
-  const BodyForce<2> gravity(Vec<2>(0.0, -9.81),
-                             {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>()});
-  BlowUpGuard<2> lenient;
-  lenient.max_density_deviation = 1.0;
-  std::vector<SimulationState<2>> results;
-  std::vector<std::uint64_t> builds;
-  for (const double skin_over_h : {0.0, 0.1, 0.3}) {
-    TimeStepControl control;
-    control.reorder_every = 11;
-    control.neighbour_skin_over_h = skin_over_h;
+  const SkinRuns runs = run_at_each_skin(model, [&] {
     SimulationState<2> s = testing::jittered_block(29, model, 30, 20, 0.5);
     testing::add_boundary_box(s, model, 30, 20, 3);
-    Integrator<2> integrator(model, control, lenient);
-    integrator.initialise(s, gravity);
-    for (int step = 0; step < 30; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
-    results.push_back(s);
-    builds.push_back(integrator.rates().neighbours().build_count());
-  }
+    return s;
+  });
+  const auto& results = runs.results;
+  const auto& builds = runs.builds;
   EXPECT_EQ(builds[0], 31u);
   EXPECT_LT(builds[2], 10u);
   double largest_force = 0.0;
