@@ -55,3 +55,25 @@ set_tests_properties(validate_quick stress_quick PROPERTIES TIMEOUT 1200 ENVIRON
 add_test(NAME install_and_run_by_name
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install_and_run_by_name PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
+
+# Issue 18's groundwork: Open MPI's HDF5 (for parallel checkpoints) and VTK's IO modules, which
+# link the serial HDF5, in one process, on 2 ranks. Built only where Open MPI, the
+# hdf5-openmpi package and VTK's IOHDF module are installed (scripts/setup-deps installs none
+# of them yet).
+find_package(MPI COMPONENTS C QUIET)
+find_package(PkgConfig QUIET)
+if(MPI_C_FOUND AND PkgConfig_FOUND)
+  pkg_check_modules(HDF5_OPENMPI QUIET IMPORTED_TARGET hdf5-openmpi)
+  find_package(VTK QUIET COMPONENTS IOHDF CommonCore)
+endif()
+if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF)
+  add_executable(hdf5_mpi_coexist mpi/hdf5_mpi_coexist.cpp)
+  target_link_libraries(hdf5_mpi_coexist PRIVATE PkgConfig::HDF5_OPENMPI MPI::MPI_C VTK::IOHDF
+                                                 VTK::CommonCore sloshsph_warnings)
+  add_test(NAME hdf5_mpi_and_vtk_share_a_process
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:hdf5_mpi_coexist>
+            ${CMAKE_CURRENT_BINARY_DIR}/hdf5_mpi_coexist.h5)
+  # Open MPI refuses root and more ranks than cores unless told (CI containers run as root).
+  set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES TIMEOUT 120
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+endif()
