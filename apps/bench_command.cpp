@@ -114,11 +114,15 @@ int bench_command(const std::vector<std::string>& args) {
         std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
         return 2;
       }
+      if (run.current_phase() >= spec.phases.size()) {
+        std::fprintf(stderr,
+                     "error: --from %s: the run had finished every phase; there is nothing to "
+                     "time (take a checkpoint written before the end)\n",
+                     arguments.from->string().c_str());
+        return 2;
+      }
       std::printf("from %s: phase %s, t = %.6g s\n", arguments.from->string().c_str(),
-                  run.current_phase() < spec.phases.size()
-                      ? spec.phases[run.current_phase()].name.c_str()
-                      : "(all finished)",
-                  run.state().time);
+                  spec.phases[run.current_phase()].name.c_str(), run.state().time);
     } else {
       const auto settle_start = Clock::now();
       if (arguments.settle_steps > 0) run.run({}, arguments.settle_steps);  // 0: no limit
