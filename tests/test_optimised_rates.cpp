@@ -181,5 +181,54 @@ TEST(OptimisedRates, ViscosityFreeModelsSkipTheTermsAndStillMatch) {
   expect_matches_reference(s, reference_rates(s, model, Vec<2>::Zero()), "inviscid");
 }
 
+// Antuono's renormalised diffusion in the 2-D lane loops against the same terms summed over
+// all pairs by brute force, with the evaluator's own renormalised gradients and support
+// weights: to round-off.
+TEST(OptimisedRates, AntuonoDiffusionLanesMatchTheStraightforwardSum) {
+  ModelParameters model = block_model(KernelType::cubic_spline, true);
+  model.diffusion_form = DiffusionForm::antuono;
+  SimulationState<2> s = block_with_walls(14, model);
+  CellList<2> fluid_cells;
+  fluid_cells.build(s.fluid.position, model.support(), Integrator<2>::fluid_cells_per_support);
+  RateEvaluator<2> rates(model);
+  rates.build_neighbours(s.fluid, fluid_cells);
+  rates.evaluate_density_rate(s.fluid, Vec<2>(0.0, -9.81));
+  const auto& gradient = rates.density_gradients();
+  const auto& weight = rates.support_weights();
+  ASSERT_EQ(gradient.size(), s.fluid.size());
+  const CubicSplineKernel<2> kernel(model.h);
+  const ContinuityTerm continuity;
+  const DensityDiffusion diffusion{2.0 * model.delta * model.h * model.c0,
+                                   0.01 * model.h * model.h};
+  const auto& f = s.fluid;
+  std::size_t weighted = 0, cut = 0;
+  for (std::size_t a = 0; a < f.size(); ++a) {
+    double rate = 0.0, scale = 0.0;
+    for (std::size_t b = 0; b < f.size(); ++b) {
+      const Vec<2> r_ab = f.position[a] - f.position[b];
+      PairScalars<double> p{};
+      p.r2 = r_ab.squaredNorm();
+      if (b == a || p.r2 >= model.support() * model.support()) continue;
+      p.factor = kernel.factor(std::sqrt(p.r2));
+      p.v_dot_r = (f.velocity[a] - f.velocity[b]).dot(r_ab);
+      p.m_b = f.mass[b];
+      p.rho_b = f.density[b];
+      p.volume_b = p.m_b / p.rho_b;
+      const double difference =
+          f.density[a] - p.rho_b - 0.5 * (gradient[a] + gradient[b]).dot(r_ab);
+      const double term = continuity.density_rate(p) +
+                          std::min(weight[a], weight[b]) * diffusion.density_rate(p, difference);
+      rate += term;
+      scale +=
+          std::abs(continuity.density_rate(p)) + std::abs(diffusion.density_rate(p, difference));
+    }
+    ASSERT_LE(std::abs(f.density_rate[a] - rate), kRoundOff * scale) << "particle " << f.id[a];
+    weighted += weight[a] == 1.0;
+    cut += weight[a] == 0.0;
+  }
+  EXPECT_GT(weighted, 100u) << "complete supports inside the block";
+  EXPECT_GT(cut, 20u) << "cut supports at its edges";
+}
+
 }  // namespace
 }  // namespace sloshsph

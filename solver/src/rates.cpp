@@ -237,10 +237,11 @@ enum PackedField : std::size_t {
   packed_vy,
   packed_m,
   packed_rho,
-  packed_pressure,  // P / rho^2 (momentum rows); m / rho (density rows)
-  packed_inverse_rho,
+  packed_pressure,     // P / rho^2 (momentum rows); m / rho (density rows)
+  packed_inverse_rho,  // 1 / rho (momentum rows); the support weight (density rows)
 };
 constexpr std::size_t packed_volume = packed_pressure;
+constexpr std::size_t packed_support_weight = packed_inverse_rho;
 
 struct PairGroup {
   Index b[lane_count];
@@ -279,24 +280,25 @@ void acceleration_range(std::size_t first, std::size_t last, const NeighbourList
 
 template <DiffusionLoop Diffuse, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const double* packed, const DensityTerms& c,
+                        const double* packed, const double* gradient, const DensityTerms& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
-    avx2::density_rate_range<Diffuse>(first, last, list, packed, c, hydrostatic_gradient, kernel,
-                                      out);
+    avx2::density_rate_range<Diffuse>(first, last, list, packed, gradient, c, hydrostatic_gradient,
+                                      kernel, out);
     return;
   }
 #endif
-  baseline::density_rate_range<Diffuse>(first, last, list, packed, c, hydrostatic_gradient, kernel,
-                                        out);
+  baseline::density_rate_range<Diffuse>(first, last, list, packed, gradient, c,
+                                        hydrostatic_gradient, kernel, out);
 }
 
 // Fills the packed rows from fluid: positions, velocities, masses and densities, and with
-// Pressures also P / rho^2 and 1 / rho (without, m / rho). Returns the first row, aligned to 64
-// bytes.
+// Pressures also P / rho^2 and 1 / rho (without, m / rho and the support weight, 0 when
+// support_weight is null). Returns the first row, aligned to 64 bytes.
 template <bool Pressures>
-double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage) {
+double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage,
+                  const double* support_weight = nullptr) {
   const std::size_t n = fluid.size();
   storage.resize(packed_row * (n + 1));  // one row more leaves room to align
   const std::size_t misalignment = reinterpret_cast<std::uintptr_t>(storage.data()) % 64;
@@ -321,7 +323,7 @@ double* pack_rows(const ParticleSet<2>& fluid, std::vector<double>& storage) {
       row[packed_inverse_rho] = inverse;
     } else {
       row[packed_volume] = m[a] / rho[a];  // the diffusion's V_b, divided once per particle
-      row[packed_inverse_rho] = 0.0;
+      row[packed_support_weight] = support_weight ? support_weight[a] : 0.0;
     }
   }
   return rows;
@@ -591,11 +593,15 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
   const bool periodic = box_.any();  // the one-pair-at-a-time loops, with minimum images
 
-  // 2-D plain runs without Antuono diffusion take the lane loops (the renormalised term reads
-  // a support weight more than the 64-byte rows hold).
+  // 2-D plain runs take the lane loops; Antuono's term reads the support weight from the
+  // rows and the renormalised gradients from their own array.
   const double* packed = nullptr;
+  const double* gradient = nullptr;
   if constexpr (Dim == 2) {
-    if (!periodic && !renormalised) packed = pack_rows<false>(fluid, packed_);
+    if (!periodic) {
+      packed = pack_rows<false>(fluid, packed_, renormalised ? support_weight_.data() : nullptr);
+      if (renormalised) gradient = density_gradient_.data()->data();
+    }
   }
 
   auto run = [&]<DiffusionLoop Loop>(const auto& kernel) {
@@ -609,9 +615,9 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
           density_rate[a] = fluid_density_rate<Loop, Dim, true>(a, neighbours_.of(a), arrays, terms,
                                                                 hydrostatic_gradient, kernel, box_);
         }
-      } else if constexpr (Dim == 2 && Loop != DiffusionLoop::renormalised) {
-        density_rate_range<Loop>(first, last, neighbours_, packed, terms, hydrostatic_gradient,
-                                 kernel, density_rate);
+      } else if constexpr (Dim == 2) {
+        density_rate_range<Loop>(first, last, neighbours_, packed, gradient, terms,
+                                 hydrostatic_gradient, kernel, density_rate);
       } else {
         for (std::size_t a = first; a < last; ++a) {
           density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,

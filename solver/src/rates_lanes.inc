@@ -118,15 +118,26 @@ SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, c
   }
 }
 
-// One group's pairs through the density terms (forces.hpp), added to the lanes of rate.
+// The neighbours' renormalised density gradients (Antuono), one lane per neighbour.
+SLOSHSPH_INLINE void gather_gradients(const double* gradient, const PairGroup& g, Lanes& gx,
+                                      Lanes& gy) {
+  for (std::uint32_t j = 0; j < lane_count; ++j) {
+    gx[j] = gradient[2 * g.b[j]];
+    gy[j] = gradient[2 * g.b[j] + 1];
+  }
+}
+
+// One group's pairs through the density terms (forces.hpp), added to the lanes of rate. The
+// hydrostatic loop subtracts (gx, gy) . r_ab; the renormalised one (G_a + G_b) . r_ab / 2 with
+// G_a = (gx, gy), weighted by the smaller support weight.
 template <bool Padded, DiffusionLoop Diffuse, class Factor>
 SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, const double* packed,
-                                   const DensityTerms& terms, double gx, double gy,
-                                   const Factor& kernel, Lanes& rate) {
+                                   const double* gradient, const DensityTerms& terms, double gx,
+                                   double gy, const Factor& kernel, Lanes& rate) {
   PairScalars<Lanes> p;
-  Lanes xb, yb, vxb, vyb, unused;
+  Lanes xb, yb, vxb, vyb, weight_b;
   gather_half(packed, g, 0, xb, yb, vxb, vyb);
-  gather_half(packed, g, 1, p.m_b, p.rho_b, p.volume_b, unused);
+  gather_half(packed, g, 1, p.m_b, p.rho_b, p.volume_b, weight_b);
   const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
   const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   p.r2 = rx * rx + ry * ry;
@@ -134,10 +145,17 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, cons
   if constexpr (Padded) p.factor *= g.keep;
   p.v_dot_r = vx * rx + vy * ry;
   rate += terms.continuity.density_rate(p);
-  if constexpr (Diffuse != DiffusionLoop::none) {
-    static_assert(Diffuse == DiffusionLoop::hydrostatic);  // renormalised: one pair at a time
+  if constexpr (Diffuse == DiffusionLoop::hydrostatic) {
     const Lanes difference = row_a[packed_rho] - p.rho_b - (gx * rx + gy * ry);
     rate += terms.diffusion.density_rate(p, difference);
+  } else if constexpr (Diffuse == DiffusionLoop::renormalised) {
+    Lanes gbx, gby, weight_a;
+    gather_gradients(gradient, g, gbx, gby);
+    broadcast(row_a[packed_support_weight], weight_a);
+    const Lanes difference =
+        row_a[packed_rho] - p.rho_b - 0.5 * ((gx + gbx) * rx + (gy + gby) * ry);
+    const Lanes weight = weight_a < weight_b ? weight_a : weight_b;
+    rate += weight * terms.diffusion.density_rate(p, difference);
   }
 }
 
@@ -169,25 +187,31 @@ void acceleration_range(std::size_t first, std::size_t last, const NeighbourList
 }
 
 // Density rates from the fluid pairs of particles [first, last).
+// gradient: the renormalised density gradients (x, y per particle) of the renormalised loop.
 template <DiffusionLoop Diffuse, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
-                        const double* packed, const DensityTerms& c,
+                        const double* packed, const double* gradient, const DensityTerms& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
-  const double gx = hydrostatic_gradient[0], gy = hydrostatic_gradient[1];
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
     const Index self = static_cast<Index>(a);
     const double* row_a = packed + packed_row * a;
+    // The hydrostatic difference's g_h, or a's own renormalised gradient.
+    double gx = hydrostatic_gradient[0], gy = hydrostatic_gradient[1];
+    if constexpr (Diffuse == DiffusionLoop::renormalised) {
+      gx = gradient[2 * a];
+      gy = gradient[2 * a + 1];
+    }
     Lanes rate = {};
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      density_group<false, Diffuse>(g, row_a, packed, c, gx, gy, kernel, rate);
+      density_group<false, Diffuse>(g, row_a, packed, gradient, c, gx, gy, kernel, rate);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
-      density_group<true, Diffuse>(g, row_a, packed, c, gx, gy, kernel, rate);
+      density_group<true, Diffuse>(g, row_a, packed, gradient, c, gx, gy, kernel, rate);
     }
     out[a] = lane_sum(rate);
   }
