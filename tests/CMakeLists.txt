@@ -57,9 +57,9 @@ add_test(NAME install_and_run_by_name
 set_tests_properties(install_and_run_by_name PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Issue 18's groundwork: Open MPI's HDF5 (for parallel checkpoints) and VTK's IO modules, which
-# link the serial HDF5, in one process, on 2 ranks. Built only where Open MPI, the
-# hdf5-openmpi package and VTK's IOHDF module are installed (scripts/setup-deps installs none
-# of them yet).
+# link the serial HDF5, in one process, on 2 ranks. Built where Open MPI, the hdf5-openmpi
+# package and VTK's IOHDF module are installed: Debian's libvtk9-dev pulls in the first two
+# (libhdf5-mpi-dev, mpi-default-dev), so scripts/setup-deps provides them.
 find_package(MPI COMPONENTS C QUIET)
 find_package(PkgConfig QUIET)
 if(MPI_C_FOUND AND PkgConfig_FOUND)
