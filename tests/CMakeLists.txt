@@ -66,7 +66,7 @@ if(MPI_C_FOUND AND PkgConfig_FOUND)
   pkg_check_modules(HDF5_OPENMPI QUIET IMPORTED_TARGET hdf5-openmpi)
   find_package(VTK QUIET COMPONENTS IOHDF CommonCore)
 endif()
-if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF)
+if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
   add_executable(hdf5_mpi_coexist mpi/hdf5_mpi_coexist.cpp)
   target_link_libraries(hdf5_mpi_coexist PRIVATE PkgConfig::HDF5_OPENMPI MPI::MPI_C VTK::IOHDF
                                                  VTK::CommonCore sloshsph_warnings)
