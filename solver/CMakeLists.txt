@@ -28,3 +28,7 @@ target_link_libraries(sloshsph_solver PRIVATE ${HDF5_C_LIBRARIES})
 target_link_libraries(sloshsph_solver
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   PRIVATE sloshsph_warnings sloshsph_optimisation)
+# The pair loops' SIMD copies (baseline, AVX2) give the same bits only if no copy contracts a
+# multiply and an add into an FMA: neither target has FMA, but -march=native (SLOSHSPH_NATIVE)
+# would.
+target_compile_options(sloshsph_solver PRIVATE -ffp-contract=off)
