@@ -600,7 +600,7 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   if constexpr (Dim == 2) {
     if (!periodic) {
       packed = pack_rows<false>(fluid, packed_, renormalised ? support_weight_.data() : nullptr);
-      if (renormalised) gradient = density_gradient_.data()->data();
+      if (renormalised && n > 0) gradient = density_gradient_.front().data();
     }
   }
 
