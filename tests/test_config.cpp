@@ -196,6 +196,19 @@ TEST(Config, NumericalSchemesResolveAndBadChoicesAreNamed) {
   d = minimal_case();
   d["physics"]["kernel_correction"]["blend"] = 1;
   EXPECT_EQ(error_path(d), "/physics/kernel_correction/blend");
+
+  EXPECT_FALSE(plain.model.viscous_correction);
+  EXPECT_EQ(plain.resolved["physics"]["viscous_correction"]["full_above"], 0.95);
+  d = minimal_case();
+  d["physics"]["viscous_correction"] = Json::parse(R"({"enabled": true, "none_below": 0.9})");
+  const CaseSpec viscous = parse_case(d, ".");
+  EXPECT_TRUE(viscous.model.viscous_correction);
+  EXPECT_EQ(viscous.model.viscous_correction_none_below, 0.9);
+  d["physics"]["viscous_correction"]["none_below"] = 0.96;  // above full_above
+  EXPECT_EQ(error_path(d), "/physics/viscous_correction/none_below");
+  d = minimal_case();
+  d["physics"]["viscous_correction"]["enabled"] = "yes";
+  EXPECT_EQ(error_path(d), "/physics/viscous_correction/enabled");
 }
 
 TEST(Config, MissingRequiredKeyIsNamed) {

@@ -11,6 +11,7 @@
 #include <variant>
 
 #include "sloshsph/eos.hpp"
+#include "sloshsph/forces.hpp"
 #include "sloshsph/integrator.hpp"
 #include "sloshsph/rates.hpp"
 #include "test_blocks.hpp"
@@ -222,6 +223,115 @@ TEST(ParticleShifting, KeepsStillWaterAndTheCentreOfGravityAndBoundsTheShift) {
     EXPECT_LE(moved, 2.0 * model.shifting_max_over_dx * model.dx);  // bound, plus the mean
     EXPECT_LT((centre_after - centre_before).norm(), 1e-12 * centre_before.norm());
   }
+}
+
+// A square lattice at rest density (no pressure) moving with v = (y^2, x^2 + y^2), whose
+// Laplacian is (2, 4): Morris's viscous operator returns nu (2, 4) times the lattice's moment
+// m_a / 2 (about 0.75 % high), the renormalised one nu (2, 4) to round-off, with its pair forces
+// still equal and opposite.
+SimulationState<2> quadratic_shear_lattice(const ModelParameters& m, int nx, int ny) {
+  SimulationState<2> s;
+  s.fluid.resize(static_cast<std::size_t>(nx * ny));
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const std::size_t k = static_cast<std::size_t>(i * ny + j);
+      const Vec<2> x((i + 0.5) * m.dx, (j + 0.5) * m.dx);
+      s.fluid.position[k] = x;
+      s.fluid.velocity[k] = Vec<2>(x.y() * x.y(), x.x() * x.x() + x.y() * x.y());
+      s.fluid.density[k] = m.rho0;
+      s.fluid.pressure[k] = 0.0;
+      s.fluid.mass[k] = m.rho0 * m.dx * m.dx;
+      s.fluid.id[k] = static_cast<std::int64_t>(k);
+    }
+  }
+  return s;
+}
+
+TEST(ViscousCorrection, MakesMorrisViscosityExactForQuadraticFlowOnTheLattice) {
+  const int nx = 30, ny = 30;
+  for (const double h_over_dx : {1.3, 1.5}) {
+    for (const bool renormalised : {false, true}) {
+      ModelParameters model = block_model(KernelType::cubic_spline, false);
+      model.h = h_over_dx * model.dx;
+      model.alpha = 0.0;
+      model.viscous_correction = renormalised;
+      SimulationState<2> s = quadratic_shear_lattice(model, nx, ny);
+      evaluate(s, model, Vec<2>::Zero());
+      const double nu = model.mu / model.rho0;
+      const Vec<2> exact(2.0 * nu, 4.0 * nu);
+      double smallest = 1e300, largest = -1e300;
+      Vec<2> momentum = Vec<2>::Zero();
+      int inside = 0;
+      for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+        momentum += s.fluid.mass[a] * s.fluid.acceleration[a];
+        // Seven rows in: every neighbour's own support complete too.
+        if (!deep_inside(s.fluid.position[a], model, nx, ny, 7.0)) continue;
+        ++inside;
+        for (int d = 0; d < 2; ++d) {
+          const double ratio = s.fluid.acceleration[a][d] / exact[d];
+          smallest = std::min(smallest, ratio);
+          largest = std::max(largest, ratio);
+        }
+      }
+      EXPECT_GT(inside, 200);
+      // The pair forces cancel: the total is round-off of the largest pair force's size.
+      EXPECT_LT(momentum.norm(), 1e-12 * model.mu * model.dx * model.dx * nx * ny);
+      if (renormalised) {
+        EXPECT_LT(std::max(largest - 1.0, 1.0 - smallest), 1e-10) << "h/dx " << h_over_dx;
+      } else {
+        // The plain operator's lattice moment: the same error on every interior particle.
+        EXPECT_LT(largest - smallest, 1e-9);
+        EXPECT_GT(std::abs(largest - 1.0), 1e-4) << "h/dx " << h_over_dx;
+        std::printf("Morris's viscous operator at h = %.1f dx: %.6f nu Laplacian v\n", h_over_dx,
+                    largest);
+      }
+    }
+  }
+}
+
+// A lattice at rest inside three layers of Adami dummy particles on the same lattice: with
+// no-slip walls the dummy particles complete every support, so every particle, corners
+// included, gets the interior's scale; with free-slip walls (no dummy particles in the viscous
+// sum) the particles next to the walls keep Morris's operator.
+TEST(ViscousCorrection, NoSlipBoundaryCompletesTheSupportFreeSlipFallsBackToMorris) {
+  const int nx = 16, ny = 14;
+  for (const bool no_slip : {true, false}) {
+    ModelParameters model = block_model(KernelType::cubic_spline, false);
+    model.alpha = 0.0;
+    model.wall_model = WallModel::adami;
+    model.no_slip = no_slip;
+    model.viscous_correction = true;
+    SimulationState<2> s = quadratic_shear_lattice(model, nx, ny);
+    testing::add_boundary_box(s, model, nx, ny, 3);
+    Integrator<2> integrator(model, TimeStepControl{}, BlowUpGuard<2>{});
+    const std::array<std::shared_ptr<const Signal>, 2> still = {std::make_shared<ZeroSignal>(),
+                                                                std::make_shared<ZeroSignal>()};
+    integrator.initialise(s, BodyForce<2>(Vec<2>::Zero(), still));
+    const std::vector<double>& scale = integrator.rates().viscous_scales();
+    ASSERT_EQ(scale.size(), s.fluid.size());
+    const std::size_t centre = static_cast<std::size_t>((nx / 2) * ny + ny / 2);
+    EXPECT_GT(std::abs(scale[centre] - 1.0), 1e-5);  // the lattice's own moment
+    int unscaled = 0;
+    for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+      if (no_slip) {
+        EXPECT_NEAR(scale[a], scale[centre], 1e-12) << "particle " << a;
+      } else if (scale[a] == 1.0) {
+        ++unscaled;
+        EXPECT_FALSE(deep_inside(s.fluid.position[a], model, nx, ny, 2.0 * 1.3));
+      }
+    }
+    if (!no_slip) {
+      EXPECT_GE(unscaled, 2 * (nx + ny) - 4);  // at least the outer ring
+    }
+  }
+}
+
+TEST(ViscousCorrection, ScaleBlendsToMorrisWhereTheSupportIsCut) {
+  EXPECT_EQ(ViscousCorrection::scale(2.0 * 1.0075, 0.0, 2), 1.0);
+  EXPECT_DOUBLE_EQ(ViscousCorrection::scale(2.0 * 1.0075, 1.0, 2), 1.0 / 1.0075);
+  EXPECT_DOUBLE_EQ(ViscousCorrection::scale(1.5, 0.5, 2), 1.0 + 0.5 * (2.0 / 1.5 - 1.0));
+  EXPECT_EQ(ViscousCorrection::scale(0.0, 1.0, 2), 1.0);  // no neighbours
+  EXPECT_EQ(ViscousCorrection::pair_scale(0.99, 1.01), 1.0);
 }
 
 }  // namespace

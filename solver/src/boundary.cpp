@@ -187,22 +187,68 @@ void BoundaryModel<Dim>::add_density_rate_with(const K& k, ParticleSet<Dim>& flu
 }
 
 template <int Dim>
-void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid,
-                                          ParticleSet<Dim>& boundary) const {
+void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
+                                          const std::vector<double>& viscous_scale) const {
   if (empty_) return;
   if (!pressure_coupled() && !viscous()) return;
   check_pairs(fluid.size(), boundary.size());
+  if (!viscous_scale.empty() && viscous_scale.size() != fluid.size())
+    throw std::logic_error("boundary acceleration: viscous scales are stale");
+  const double* scale = viscous_scale.empty() ? nullptr : viscous_scale.data();
   std::visit(
       [&](const auto& k, auto periodic) {
-        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary);
+        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary, scale);
+      },
+      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+}
+
+template <int Dim>
+void BoundaryModel<Dim>::add_viscous_moments(const ParticleSet<Dim>& fluid,
+                                             const ParticleSet<Dim>& boundary,
+                                             ViscousMoments<Dim>& moments) const {
+  if (empty_ || !viscous()) return;
+  check_pairs(fluid.size(), boundary.size());
+  if (moments.laplacian.size() != fluid.size() || moments.matrix.size() != fluid.size())
+    throw std::logic_error("boundary viscous moments: the fluid's are not summed");
+  std::visit(
+      [&](const auto& k, auto periodic) {
+        add_viscous_moments_with<decltype(periodic)::value>(k, fluid, boundary, moments);
       },
       make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
 }
 
 template <int Dim>
 template <bool P, class K>
+void BoundaryModel<Dim>::add_viscous_moments_with(const K& k, const ParticleSet<Dim>& fluid,
+                                                  const ParticleSet<Dim>& boundary,
+                                                  ViscousMoments<Dim>& moments) const {
+  const double support2 = model_.support() * model_.support();
+  const ViscousCorrection viscous{0.01 * model_.h * model_.h};
+  const bool pressure_coupled = this->pressure_coupled();
+  const std::size_t n = fluid.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    const Vec<Dim> xa = fluid.position[a];
+    for (std::uint32_t j = fluid_start_[a]; j < fluid_start_[a + 1]; ++j) {
+      const Index w = fluid_pairs_[j];
+      const Vec<Dim> r_aw = pair_vector<P>(box_, xa, boundary.position[w]);
+      const double r2 = r_aw.squaredNorm();
+      if (r2 >= support2) continue;
+      const double factor = k.factor(std::sqrt(r2));
+      // The volume the viscous term gives w (viscous-only layers carry rho0).
+      const double volume =
+          boundary.mass[w] / (pressure_coupled ? boundary.density[w] : model_.rho0);
+      moments.matrix[a] -= (volume * factor) * (r_aw * r_aw.transpose());
+      moments.laplacian[a] += viscous.moment(factor, r2, volume);
+    }
+  }
+}
+
+template <int Dim>
+template <bool P, class K>
 void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& fluid,
-                                               ParticleSet<Dim>& boundary) const {
+                                               ParticleSet<Dim>& boundary,
+                                               const double* viscous_scale) const {
   const bool pressure_coupled = this->pressure_coupled();
   const bool viscous = this->viscous();
   const double support2 = model_.support() * model_.support();
@@ -219,6 +265,7 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
     double gradient, velocity;
   };
   auto coefficients = [&](std::size_t a, std::size_t w, double r2, double factor) {
+    // With the viscous correction, the fluid particle's own scale (the boundary has none).
     PairScalars<double> p{};
     p.r2 = r2;
     p.factor = factor;
@@ -235,6 +282,7 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
     if (viscous) {
       const double rho_sum = p.rho_a + p.rho_b;
       c.velocity = laminar.velocity(p, denominator.inverse(p, rho_sum), rho_sum);
+      if (viscous_scale) c.velocity *= viscous_scale[a];
     }
     return c;
   };

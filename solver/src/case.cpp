@@ -605,6 +605,13 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     spec.model.correction_none_below = correction.number(
         "none_below", 0.5, Range{0.0, spec.model.correction_full_above, false, true});
     correction.finish();
+    ConfigNode viscous = physics.child("viscous_correction");
+    spec.model.viscous_correction = viscous.boolean("enabled", false);
+    spec.model.viscous_correction_full_above =
+        viscous.number("full_above", 0.95, Range{0.0, 1.0, true, false});
+    spec.model.viscous_correction_none_below = viscous.number(
+        "none_below", 0.85, Range{0.0, spec.model.viscous_correction_full_above, false, true});
+    viscous.finish();
     ConfigNode shifting = physics.child("shifting");
     spec.model.shifting = shifting.boolean("enabled", false);
     spec.model.shifting_coefficient =

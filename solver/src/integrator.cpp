@@ -62,6 +62,15 @@ bool Integrator<Dim>::reorder_step(const SimulationState<Dim>& state) const {
          state.step % static_cast<std::uint64_t>(control_.reorder_every) == 0;
 }
 
+// The viscous scales from the fluid pairs' moments (summed with the pair list) and the no-slip
+// boundary's, once the boundary's densities (its volumes) are extrapolated for this state.
+template <int Dim>
+void Integrator<Dim>::update_viscous_correction(SimulationState<Dim>& state) {
+  if (!model_.viscous_correction) return;
+  boundary_.add_viscous_moments(state.fluid, state.boundary, rates_.viscous_moments());
+  rates_.finish_viscous_correction();
+}
+
 template <int Dim>
 void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
   if (!walls_indexed_ || reorder_step(state) || rates_.neighbours_need_rebuild(state.fluid)) {
@@ -83,8 +92,9 @@ void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Di
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
   boundary_.extrapolate(state.boundary, state.fluid, b);
+  update_viscous_correction(state);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
-  boundary_.add_acceleration(state.fluid, state.boundary);
+  boundary_.add_acceleration(state.fluid, state.boundary, rates_.viscous_scales());
   rates_.evaluate_density_rate(state.fluid, b);
   boundary_.add_density_rate(state.fluid, state.boundary);
   guard_.check(state);
@@ -173,8 +183,9 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   }
   const Vec<Dim> b = body_force.at(state.time);
   boundary_.extrapolate(state.boundary, state.fluid, b);
+  update_viscous_correction(state);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
-  boundary_.add_acceleration(state.fluid, state.boundary);
+  boundary_.add_acceleration(state.fluid, state.boundary, rates_.viscous_scales());
   half_kick(state.fluid, 0.5 * dt);
   state.dt = dt;
   state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;

@@ -118,6 +118,7 @@ struct FluidArrays {
   const Mat<Dim>* correction;        // L_a (kernel correction), or null
   const Vec<Dim>* density_gradient;  // <grad rho>_a^L (Antuono diffusion), or null
   const double* support_weight;      // 1 for a complete kernel support, 0 for a cut one
+  const double* viscous_scale;       // ViscousCorrection's per-particle scale, or null
 };
 
 // Which density-diffusion difference a density loop forms (forces.hpp, DensityDiffusion):
@@ -184,7 +185,12 @@ Vec<Dim> fluid_acceleration(std::size_t a, const typename NeighbourList<Dim>::Ne
       if constexpr (Damping != Dissipation::none) gradient += c.artificial;
       acceleration += (p.m_b * gradient * factor) * r_ab;
     }
-    if constexpr (Laminar) acceleration += (p.m_b * c.velocity) * v_ab;
+    if constexpr (Laminar) {
+      double velocity = p.m_b * c.velocity;
+      if (f.viscous_scale)
+        velocity *= ViscousCorrection::pair_scale(f.viscous_scale[a], f.viscous_scale[b]);
+      acceleration += velocity * v_ab;
+    }
   }
   return acceleration;
 }
@@ -363,6 +369,13 @@ void with_dissipation(Dissipation d, F&& f) {
 // have no particles) M loses rank and its inverse grows without bound, so L blends to the
 // identity (the plain SPH gradient) by the smallest eigenvalue of M: full correction at or
 // above correction_full_above, none at or below correction_none_below, a smoothstep between.
+// 0 at or below none_below, 1 at or above full_above, a smoothstep between.
+double blend_weight(double value, double none_below, double full_above) {
+  if (!(value > none_below)) return 0.0;
+  const double s = std::min(1.0, (value - none_below) / (full_above - none_below));
+  return s * s * (3.0 - 2.0 * s);
+}
+
 template <int Dim>
 KernelCorrection<Dim> kernel_correction_of(const Mat<Dim>& moment, const ModelParameters& model) {
   const Mat<Dim> identity = Mat<Dim>::Identity();
@@ -371,9 +384,8 @@ KernelCorrection<Dim> kernel_correction_of(const Mat<Dim>& moment, const ModelPa
   eigen.computeDirect(moment, Eigen::EigenvaluesOnly);
   const double smallest = eigen.eigenvalues()[0];
   if (!(smallest > model.correction_none_below)) return {identity, identity, 0.0, smallest};
-  const double s = std::min(1.0, (smallest - model.correction_none_below) /
-                                     (model.correction_full_above - model.correction_none_below));
-  const double weight = s * s * (3.0 - 2.0 * s);
+  const double weight =
+      blend_weight(smallest, model.correction_none_below, model.correction_full_above);
   const Mat<Dim> inverse = moment.inverse();
   return {identity + weight * (inverse - identity), inverse, weight, smallest};
 }
@@ -419,7 +431,7 @@ void RateEvaluator<Dim>::refresh_neighbours(const ParticleSet<Dim>& fluid) {
 
 template <int Dim>
 bool RateEvaluator<Dim>::uses_corrections() const {
-  return model_.kernel_correction || model_.shifting ||
+  return model_.kernel_correction || model_.shifting || model_.viscous_correction ||
          (model_.density_diffusion && model_.diffusion_form == DiffusionForm::antuono);
 }
 
@@ -433,6 +445,8 @@ void RateEvaluator<Dim>::update_corrections(const ParticleSet<Dim>& fluid) {
     support_weight_.clear();
     smallest_moment_.clear();
     density_gradient_.clear();
+    viscous_moments_ = {};
+    viscous_scale_.clear();
     return;
   }
   using VecD = Vec<Dim>;
@@ -441,6 +455,14 @@ void RateEvaluator<Dim>::update_corrections(const ParticleSet<Dim>& fluid) {
   support_weight_.resize(n);
   smallest_moment_.resize(n);
   density_gradient_.resize(n);
+  viscous_scales_current_ = false;
+  if (model_.viscous_correction) {
+    viscous_moments_.matrix.resize(n);
+    viscous_moments_.laplacian.resize(n);
+  } else {
+    viscous_moments_ = {};
+  }
+  const ViscousCorrection viscous{momentum_terms(model_).denominator.eps2};
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
   const bool periodic = box_.any();
   std::visit(
@@ -455,13 +477,17 @@ void RateEvaluator<Dim>::update_corrections(const ParticleSet<Dim>& fluid) {
             const double rho_a = fluid.density[a];
             Mat<Dim> moment = Mat<Dim>::Zero();
             VecD gradient = VecD::Zero();
+            double viscous_moment = 0.0;
             for (std::uint32_t j = 0; j < list.count; ++j) {
               const Index b = list.index[j];
               const VecD r_ab = pair_vector<Periodic>(box_, xa, fluid.position[b]);
-              const double volume_factor =
-                  fluid.mass[b] / fluid.density[b] * kernel(r_ab.squaredNorm());
+              const double r2 = r_ab.squaredNorm();
+              const double volume = fluid.mass[b] / fluid.density[b];
+              const double factor = kernel(r2);
+              const double volume_factor = volume * factor;
               moment -= volume_factor * (r_ab * r_ab.transpose());  // (x_b - x_a) (x) grad W
               gradient += (volume_factor * (fluid.density[b] - rho_a)) * r_ab;
+              viscous_moment += viscous.moment(factor, r2, volume);
             }
             const KernelCorrection<Dim> correction = kernel_correction_of<Dim>(moment, model_);
             correction_[a] = correction.matrix;
@@ -470,10 +496,33 @@ void RateEvaluator<Dim>::update_corrections(const ParticleSet<Dim>& fluid) {
             // The full inverse, not the blend: wherever diffusion acts at all (weight > 0) its
             // difference then vanishes for a linear density field.
             density_gradient_[a] = correction.inverse * gradient;
+            if (!viscous_moments_.laplacian.empty()) {
+              viscous_moments_.matrix[a] = moment;
+              viscous_moments_.laplacian[a] = viscous_moment;
+            }
           }
         });
       },
       kernel_variant);
+}
+
+template <int Dim>
+void RateEvaluator<Dim>::finish_viscous_correction() {
+  const std::size_t n = viscous_moments_.laplacian.size();
+  viscous_scale_.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    const Mat<Dim>& moment = viscous_moments_.matrix[a];
+    double weight = 0.0;
+    if (moment.allFinite()) {
+      Eigen::SelfAdjointEigenSolver<Mat<Dim>> eigen;
+      eigen.computeDirect(moment, Eigen::EigenvaluesOnly);
+      weight = blend_weight(eigen.eigenvalues()[0], model_.viscous_correction_none_below,
+                            model_.viscous_correction_full_above);
+    }
+    viscous_scale_[a] = ViscousCorrection::scale(viscous_moments_.laplacian[a], weight, Dim);
+  }
+  viscous_scales_current_ = true;
 }
 
 template <int Dim>
@@ -586,7 +635,8 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                 nullptr,
                                 nullptr,
                                 density_gradient_.empty() ? nullptr : density_gradient_.data(),
-                                support_weight_.empty() ? nullptr : support_weight_.data()};
+                                support_weight_.empty() ? nullptr : support_weight_.data(),
+                                nullptr};
   double* density_rate = fluid.density_rate.data();
   const std::size_t chunk_size = NeighbourList<Dim>::chunk_size;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;
@@ -662,8 +712,11 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
                               : model_.alpha != 0.0 ? Dissipation::monaghan
                                                     : Dissipation::none;
   const bool laminar = model_.mu != 0.0;
+  const bool viscous_corrected = laminar && model_.viscous_correction;
+  if (viscous_corrected && (!viscous_scales_current_ || viscous_scale_.size() != n))
+    throw std::logic_error("acceleration: viscous corrections are stale");
   // 2-D plain runs take the lane loops; periodic, corrected and 3-D runs the one-pair loops.
-  const bool lanes = Dim == 2 && !box_.any() && !corrected;
+  const bool lanes = Dim == 2 && !box_.any() && !corrected && !viscous_corrected;
 
   const double* rho = fluid.density.data();
   const double* packed = nullptr;
@@ -689,7 +742,8 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
                                 inverse_density_.data(),
                                 corrected ? correction_.data() : nullptr,
                                 nullptr,
-                                nullptr};
+                                nullptr,
+                                viscous_corrected ? viscous_scale_.data() : nullptr};
   const VecD* xw = walls.position.data();
   const std::size_t chunk_size = NeighbourList<Dim>::chunk_size;
   const std::size_t chunk_count = (n + chunk_size - 1) / chunk_size;

@@ -20,6 +20,7 @@
 
 #include "sloshsph/cell_list.hpp"
 #include "sloshsph/eos.hpp"
+#include "sloshsph/forces.hpp"
 #include "sloshsph/model.hpp"
 #include "sloshsph/particles.hpp"
 #include "sloshsph/periodic.hpp"
@@ -51,8 +52,15 @@ class BoundaryModel {
   // Adds the boundary's share of each fluid particle's continuity sum.
   void add_density_rate(ParticleSet<Dim>& fluid, const ParticleSet<Dim>& boundary) const;
   // Adds the boundary's pressure (and, no-slip, viscous) force to each fluid particle, and
-  // stores the reaction on every boundary particle in boundary.wall_force.
-  void add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary) const;
+  // stores the reaction on every boundary particle in boundary.wall_force. viscous_scale: the
+  // fluid particles' ViscousCorrection scales (empty: Morris's operator), each applied to its
+  // particle's boundary pairs.
+  void add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
+                        const std::vector<double>& viscous_scale = {}) const;
+  // No-slip: adds the boundary particles' shares to each fluid particle's viscous moments (they
+  // complete the support next to the wall, as they do in the viscous sum).
+  void add_viscous_moments(const ParticleSet<Dim>& fluid, const ParticleSet<Dim>& boundary,
+                           ViscousMoments<Dim>& moments) const;
 
  private:
   // Adami pressure coupling (walls.model = adami); otherwise the layers are viscous only.
@@ -69,7 +77,12 @@ class BoundaryModel {
   void add_density_rate_with(const K& k, ParticleSet<Dim>& fluid,
                              const ParticleSet<Dim>& boundary) const;
   template <bool P, class K>
-  void add_acceleration_with(const K& k, ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary) const;
+  void add_acceleration_with(const K& k, ParticleSet<Dim>& fluid, ParticleSet<Dim>& boundary,
+                             const double* viscous_scale) const;
+  template <bool P, class K>
+  void add_viscous_moments_with(const K& k, const ParticleSet<Dim>& fluid,
+                                const ParticleSet<Dim>& boundary,
+                                ViscousMoments<Dim>& moments) const;
   // Throws std::logic_error unless the pairs were built for these particle counts.
   void check_pairs(std::size_t fluid_count, std::size_t boundary_count) const;
 

@@ -9,6 +9,7 @@
 // Selects use `x < y ? x : y`, which GCC evaluates lane by lane on vectors; operations are
 // exactly rounded and never contracted, so each copy gives the same bits.
 #include <cmath>
+#include <vector>
 
 #include "sloshsph/model.hpp"
 #include "sloshsph/types.hpp"
@@ -115,6 +116,42 @@ struct LaminarViscosity {
   SLOSHSPH_TERM T velocity(const PairScalars<T>& p, const T& inverse, const T& rho_sum) const {
     return two_mu * p.factor * p.r2 * inverse * rho_sum * p.inverse_rho_a * p.inverse_rho_b;
   }
+};
+
+// Renormalised laminar viscosity: Morris's operator 2 sum_b V_b (f_a - f_b) (r . grad W) /
+// (r^2 + eps^2) is exact for quadratic fields only when the discrete moment
+//   m_a = sum_b V_b (-r_ab . grad_a W_ab) r_ab^2 / (r_ab^2 + eps^2)
+// (what it returns for f = |x|^2 / 2) equals the dimension. It does not in general: on the
+// square lattice the cubic spline gives 0.99984 Dim at h = 1.3 dx (the eps^2 term and the
+// lattice sum nearly cancel) but 0.9952 Dim at h = 1.5 dx, and on the disordered particles of a
+// shifted Taylor-Green vortex the decay comes out 0.73 % fast, in proportion to nu, at every
+// resolution (test_corrections.cpp, README). Dividing by m_a / Dim, the isotropic part of
+// the second-derivative normalisation of Fatehi & Manzari (2011, Comput. Math. Appl. 61,
+// 482-498), removes that floor where the support is complete; the pair takes the mean of its
+// particles' scales, so pair forces stay equal and opposite. weight blends to Morris's operator
+// (scale 1) where the support is cut, where no scalar makes a one-sided sum a Laplacian.
+struct ViscousCorrection {
+  double eps2;  // the viscous terms' 0.01 h^2
+  // Neighbour b's share of m_a (factor: (dW/dr) / r, so -r . grad W = -factor r^2).
+  SLOSHSPH_TERM double moment(double factor, double r2, double volume_b) const {
+    return -volume_b * factor * r2 * (r2 / (r2 + eps2));
+  }
+  static double scale(double moment, double weight, int dimension) {
+    return moment > 0.0 ? 1.0 + weight * (dimension / moment - 1.0) : 1.0;
+  }
+  template <class T>
+  SLOSHSPH_TERM static T pair_scale(const T& scale_a, const T& scale_b) {
+    return 0.5 * (scale_a + scale_b);
+  }
+};
+
+// Per fluid particle, the sums over every particle its viscous term sees (fluid neighbours, and
+// no-slip boundary particles): the moment matrix sum_b V_b (x_b - x_a) (x) grad W (whose
+// smallest eigenvalue says whether the support is complete) and ViscousCorrection's m_a.
+template <int Dim>
+struct ViscousMoments {
+  std::vector<Mat<Dim>> matrix;
+  std::vector<double> laplacian;
 };
 
 // Density diffusion (delta-SPH): delta h c0 2 D_ab (r . grad W) / (r^2 + eps^2) V_b, a

@@ -69,6 +69,9 @@ class Integrator {
   // has moved half the skin since the candidates were found; otherwise only the list is
   // refreshed from the candidates. The resulting list is the same either way.
   void update_neighbours(SimulationState<Dim>& state);
+  // Renormalised viscosity: the scales from the moments of the fluid pairs and of the no-slip
+  // boundary, before every acceleration.
+  void update_viscous_correction(SimulationState<Dim>& state);
   double neighbour_skin() const { return control_.neighbour_skin_over_h * model_.h; }
   // Radius of the fluid-boundary pair candidates: the support plus half the skin.
   double boundary_reach() const { return model_.support() + 0.5 * neighbour_skin(); }

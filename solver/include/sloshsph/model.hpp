@@ -46,6 +46,12 @@ struct ModelParameters {
   bool shifting = false;
   double shifting_coefficient = 2.0;  // A
   double shifting_max_over_dx = 0.05;
+  // Renormalised laminar viscosity (forces.hpp, ViscousCorrection): full where the smallest
+  // eigenvalue of the moment matrix M is at or above viscous_correction_full_above (a complete
+  // support; 1.01 inside a lattice), Morris's operator at or below viscous_correction_none_below.
+  bool viscous_correction = false;
+  double viscous_correction_full_above = 0.95;
+  double viscous_correction_none_below = 0.85;
   WallModel wall_model = WallModel::lennard_jones;
   double wall_strength = 1.0;  // Lennard-Jones D (m^2/s^2)
   double wall_r0 = 0.005;      // Lennard-Jones cut-off distance

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sloshsph/cell_list.hpp"
+#include "sloshsph/forces.hpp"
 #include "sloshsph/model.hpp"
 #include "sloshsph/neighbour_list.hpp"
 #include "sloshsph/particles.hpp"
@@ -67,6 +68,13 @@ class RateEvaluator {
   const std::vector<Mat<Dim>>& corrections() const { return correction_; }
   const std::vector<Vec<Dim>>& density_gradients() const { return density_gradient_; }
   const std::vector<double>& support_weights() const { return support_weight_; }
+  // Renormalised viscosity (physics.viscous_correction): each pair-list refresh sums the fluid
+  // pairs' moments; a no-slip boundary adds its own (BoundaryModel::add_viscous_moments), then
+  // finish_viscous_correction() turns them into the per-particle scales the accelerations read
+  // (empty unless enabled).
+  ViscousMoments<Dim>& viscous_moments() { return viscous_moments_; }
+  void finish_viscous_correction();
+  const std::vector<double>& viscous_scales() const { return viscous_scale_; }
   const ModelParameters& model() const { return model_; }
 
  private:
@@ -101,6 +109,9 @@ class RateEvaluator {
   std::vector<double> smallest_moment_;  // smallest eigenvalue of M (free-surface detection)
   std::vector<Vec<Dim>> shift_;
   std::vector<Vec<Dim>> density_gradient_;
+  ViscousMoments<Dim> viscous_moments_;
+  std::vector<double> viscous_scale_;
+  bool viscous_scales_current_ = false;  // finished since the moments were last summed
   std::vector<std::vector<WallContact>> wall_contacts_;  // per neighbour-list chunk
   // Walls within reach of each fluid particle, ascending, per chunk (each particle's end in its
   // chunk's list), and the neighbour-list build (0: none) and wall count they belong to.
