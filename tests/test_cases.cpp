@@ -30,6 +30,32 @@ std::vector<std::vector<double>> read_csv(const std::filesystem::path& file) {
   return rows;
 }
 
+// The wing-tank cases run the recommended scheme; cases/study keeps the study's method (the
+// reference data in reference/wingtank_30 and _80 were made with it), bit for bit.
+TEST(WingTankCases, DefaultsAreTheRecommendedSchemeAndTheStudyKeepsItsMethod) {
+  for (const char* fill : {"30", "80"}) {
+    const CaseSpec recommended = parse(load_case(std::string("cases/wingtank_") + fill + ".json"));
+    EXPECT_EQ(recommended.model.wall_model, WallModel::adami) << fill;
+    EXPECT_TRUE(recommended.model.riemann) << fill;
+    EXPECT_TRUE(recommended.model.density_diffusion) << fill;
+    EXPECT_EQ(recommended.model.diffusion_form, DiffusionForm::molteni_colagrossi) << fill;
+    EXPECT_EQ(recommended.time.cfl, 0.8) << fill;
+    const CaseSpec study = parse(load_case(std::string("cases/study/wingtank_") + fill + ".json"));
+    EXPECT_EQ(study.model.wall_model, WallModel::lennard_jones) << fill;
+    EXPECT_FALSE(study.model.riemann) << fill;
+    EXPECT_EQ(study.model.alpha, 0.02) << fill;
+    EXPECT_FALSE(study.model.density_diffusion) << fill;
+    EXPECT_EQ(study.time.cfl, 0.2) << fill;
+    EXPECT_EQ(study.phases[0].duration, 10.0) << fill;
+    EXPECT_EQ(study.phases[1].sound_speed, 350.0) << fill;
+    // The same tank, fill and resolution.
+    EXPECT_EQ(study.model.dx, recommended.model.dx) << fill;
+    EXPECT_EQ(*study.fill.fraction, *recommended.fill.fraction) << fill;
+  }
+  EXPECT_EQ(parse(load_case("cases/wingtank_80.json")).phases[1].sound_speed, 200.0);
+  EXPECT_EQ(parse(load_case("cases/wingtank_30.json")).phases[1].sound_speed, 350.0);
+}
+
 TEST(HydrostaticCase, PressureFollowsRhoGDepthAfterSettling) {
   const CaseSpec spec = parse(load_case("cases/hydrostatic.json"));
   const auto dir = scratch_dir("hydrostatic");

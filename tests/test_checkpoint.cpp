@@ -160,11 +160,14 @@ class StepRecorder final : public Analyzer {
   std::size_t phase_ = 0;
 };
 
+// On the study's case (Lennard-Jones walls, c0 = 350 m/s in the gust): its roof slam gives
+// pressures of kPa at the change.
 TEST(Checkpoint, GustChangesC0AtItsTimeWithPressureContinuousAndContinuesBitIdentical) {
+  const std::string study = "cases/study/wingtank_30.json";
   const double at = 0.1;
   std::vector<std::string> changed = kSmallWingTank;
   changed.push_back("phases.1.sound_speed.changes=[{\"at\": 0.1, \"c0\": 40}]");
-  const CaseSpec spec = parse(load_case("cases/wingtank_30.json", changed));
+  const CaseSpec spec = parse(load_case(study, changed));
   const double c0_before = spec.phases[1].sound_speed;
   ASSERT_EQ(c0_before, 350.0);
 
@@ -198,7 +201,7 @@ TEST(Checkpoint, GustChangesC0AtItsTimeWithPressureContinuousAndContinuesBitIden
   {
     std::vector<std::string> ended = changed;
     ended.push_back("phases.1.duration=0.1");
-    TankRun until_change(parse(load_case("cases/wingtank_30.json", ended)));
+    TankRun until_change(parse(load_case(study, ended)));
     ASSERT_TRUE(until_change.run());
     const auto& fluid = until_change.state().fluid;
     ASSERT_EQ(until_change.state().step, change_step);
