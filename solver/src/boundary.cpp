@@ -27,6 +27,12 @@ PeriodicFlag periodic_flag(const PeriodicBox<Dim>& box) {
 }  // namespace
 
 template <int Dim>
+template <class F>
+void BoundaryModel<Dim>::with_kernel(F&& f) const {
+  std::visit(f, make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+}
+
+template <int Dim>
 void BoundaryModel<Dim>::index(const ParticleSet<Dim>& boundary, double reach) {
   empty_ = boundary.size() == 0;
   cells_.set_periodic(box_);
@@ -102,11 +108,9 @@ void BoundaryModel<Dim>::extrapolate(ParticleSet<Dim>& boundary, const ParticleS
                                      const Vec<Dim>& body_force) const {
   if (empty_) return;
   check_pairs(fluid.size(), boundary.size());
-  std::visit(
-      [&](const auto& k, auto periodic) {
-        extrapolate_with<decltype(periodic)::value>(k, boundary, fluid, body_force);
-      },
-      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+  with_kernel([&](const auto& k, auto periodic) {
+    extrapolate_with<decltype(periodic)::value>(k, boundary, fluid, body_force);
+  });
 }
 
 template <int Dim>
@@ -150,11 +154,9 @@ void BoundaryModel<Dim>::add_density_rate(ParticleSet<Dim>& fluid,
                                           const ParticleSet<Dim>& boundary) const {
   if (empty_ || !pressure_coupled()) return;
   check_pairs(fluid.size(), boundary.size());
-  std::visit(
-      [&](const auto& k, auto periodic) {
-        add_density_rate_with<decltype(periodic)::value>(k, fluid, boundary);
-      },
-      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+  with_kernel([&](const auto& k, auto periodic) {
+    add_density_rate_with<decltype(periodic)::value>(k, fluid, boundary);
+  });
 }
 
 template <int Dim>
@@ -195,11 +197,9 @@ void BoundaryModel<Dim>::add_acceleration(ParticleSet<Dim>& fluid, ParticleSet<D
   if (!viscous_scale.empty() && viscous_scale.size() != fluid.size())
     throw std::logic_error("boundary acceleration: viscous scales are stale");
   const double* scale = viscous_scale.empty() ? nullptr : viscous_scale.data();
-  std::visit(
-      [&](const auto& k, auto periodic) {
-        add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary, scale);
-      },
-      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+  with_kernel([&](const auto& k, auto periodic) {
+    add_acceleration_with<decltype(periodic)::value>(k, fluid, boundary, scale);
+  });
 }
 
 template <int Dim>
@@ -210,11 +210,9 @@ void BoundaryModel<Dim>::add_viscous_moments(const ParticleSet<Dim>& fluid,
   check_pairs(fluid.size(), boundary.size());
   if (moments.laplacian.size() != fluid.size() || moments.matrix.size() != fluid.size())
     throw std::logic_error("boundary viscous moments: the fluid's are not summed");
-  std::visit(
-      [&](const auto& k, auto periodic) {
-        add_viscous_moments_with<decltype(periodic)::value>(k, fluid, boundary, moments);
-      },
-      make_kernel<Dim>(model_.kernel, model_.h), periodic_flag(box_));
+  with_kernel([&](const auto& k, auto periodic) {
+    add_viscous_moments_with<decltype(periodic)::value>(k, fluid, boundary, moments);
+  });
 }
 
 template <int Dim>

@@ -598,20 +598,21 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
             ? DiffusionForm::antuono
             : DiffusionForm::molteni_colagrossi;
     diffusion.finish();
-    ConfigNode correction = physics.child("kernel_correction");
-    spec.model.kernel_correction = correction.boolean("enabled", false);
-    spec.model.correction_full_above =
-        correction.number("full_above", 0.75, Range{0.0, 1.0, true, false});
-    spec.model.correction_none_below = correction.number(
-        "none_below", 0.5, Range{0.0, spec.model.correction_full_above, false, true});
-    correction.finish();
-    ConfigNode viscous = physics.child("viscous_correction");
-    spec.model.viscous_correction = viscous.boolean("enabled", false);
-    spec.model.viscous_correction_full_above =
-        viscous.number("full_above", 0.95, Range{0.0, 1.0, true, false});
-    spec.model.viscous_correction_none_below = viscous.number(
-        "none_below", 0.85, Range{0.0, spec.model.viscous_correction_full_above, false, true});
-    viscous.finish();
+    // A correction's switch and the smallest-eigenvalue thresholds of its blend (none_below <
+    // full_above <= 1).
+    auto read_correction = [&](const char* key, double full_default, double none_default,
+                               bool& enabled, double& full_above, double& none_below) {
+      ConfigNode node = physics.child(key);
+      enabled = node.boolean("enabled", false);
+      full_above = node.number("full_above", full_default, Range{0.0, 1.0, true, false});
+      none_below = node.number("none_below", none_default, Range{0.0, full_above, false, true});
+      node.finish();
+    };
+    read_correction("kernel_correction", 0.75, 0.5, spec.model.kernel_correction,
+                    spec.model.correction_full_above, spec.model.correction_none_below);
+    read_correction("viscous_correction", 0.95, 0.85, spec.model.viscous_correction,
+                    spec.model.viscous_correction_full_above,
+                    spec.model.viscous_correction_none_below);
     ConfigNode shifting = physics.child("shifting");
     spec.model.shifting = shifting.boolean("enabled", false);
     spec.model.shifting_coefficient =

@@ -83,6 +83,9 @@ class BoundaryModel {
   void add_viscous_moments_with(const K& k, const ParticleSet<Dim>& fluid,
                                 const ParticleSet<Dim>& boundary,
                                 ViscousMoments<Dim>& moments) const;
+  // Calls f(kernel, periodic flag) with the model's kernel and std::bool_constant periodicity.
+  template <class F>
+  void with_kernel(F&& f) const;
   // Throws std::logic_error unless the pairs were built for these particle counts.
   void check_pairs(std::size_t fluid_count, std::size_t boundary_count) const;
 
