@@ -241,7 +241,10 @@ bool catches_signal_soon(pid_t pid, int signal) {
 
 TEST(Signals, SighupWhileSteppingStopsWithACheckpointLikeSigterm) {
   const fs::path out = scratch_dir("sighup");
-  const pid_t pid = start_binary(tiny_run(out), out / "log", 0);
+  // Long enough to be stepping still when the signal comes, with a progress line soon.
+  std::vector<std::string> args = tiny_run(out);
+  args.insert(args.end(), {"--set", "phases.1.duration=5", "--set", "output.log_interval=0.05"});
+  const pid_t pid = start_binary(args, out / "log", 0);
   ASSERT_TRUE(wait_for_text(out / "log", "[gust")) << file_text(out / "log");
   kill(pid, SIGHUP);
   const int status = wait_for_exit(pid);

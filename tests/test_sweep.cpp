@@ -88,7 +88,7 @@ TEST(RunCommand, SigtermWritesACheckpointAndTheContinuedRunMatchesAnUninterrupte
   const fs::path split = scratch_dir("run_split");
   std::vector<std::string> common = {
       "--set", "resolution.dx=0.03",    "--set", "phases.0.duration=0.1",
-      "--set", "phases.1.duration=0.3", "--set", "output.log_interval=0.05"};
+      "--set", "phases.1.duration=0.6", "--set", "output.log_interval=0.05"};
   std::vector<std::string> args = {"run", kWingTank};
   args.insert(args.end(), common.begin(), common.end());
 
