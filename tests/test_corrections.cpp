@@ -227,8 +227,8 @@ TEST(ParticleShifting, KeepsStillWaterAndTheCentreOfGravityAndBoundsTheShift) {
 
 // A square lattice at rest density (no pressure) moving with v = (y^2, x^2 + y^2), whose
 // Laplacian is (2, 4): Morris's viscous operator returns nu (2, 4) times the lattice's moment
-// m_a / 2 (about 0.75 % high), the renormalised one nu (2, 4) to round-off, with its pair forces
-// still equal and opposite.
+// m_a / 2 (0.99984 at h = 1.3 dx, 0.9952 at 1.5 dx), the renormalised one nu (2, 4) to
+// round-off, with its pair forces still equal and opposite.
 SimulationState<2> quadratic_shear_lattice(const ModelParameters& m, int nx, int ny) {
   SimulationState<2> s;
   s.fluid.resize(static_cast<std::size_t>(nx * ny));

@@ -363,12 +363,6 @@ void with_dissipation(Dissipation d, F&& f) {
 
 }  // namespace
 
-// The kernel-correction matrix of Bonet & Lok (1999, Comput. Methods Appl. Mech. Eng. 180,
-// 97-115), L = M^-1 with M = sum_b V_b (x_b - x_a) (x) grad_a W_ab, which makes the gradient
-// of any linear field exact. Where the support is cut (free surface, Lennard-Jones walls, which
-// have no particles) M loses rank and its inverse grows without bound, so L blends to the
-// identity (the plain SPH gradient) by the smallest eigenvalue of M: full correction at or
-// above correction_full_above, none at or below correction_none_below, a smoothstep between.
 // 0 at or below none_below, 1 at or above full_above, a smoothstep between.
 double blend_weight(double value, double none_below, double full_above) {
   if (!(value > none_below)) return 0.0;
@@ -376,6 +370,12 @@ double blend_weight(double value, double none_below, double full_above) {
   return s * s * (3.0 - 2.0 * s);
 }
 
+// The kernel-correction matrix of Bonet & Lok (1999, Comput. Methods Appl. Mech. Eng. 180,
+// 97-115), L = M^-1 with M = sum_b V_b (x_b - x_a) (x) grad_a W_ab, which makes the gradient
+// of any linear field exact. Where the support is cut (free surface, Lennard-Jones walls, which
+// have no particles) M loses rank and its inverse grows without bound, so L blends to the
+// identity (the plain SPH gradient) by the smallest eigenvalue of M: full correction at or
+// above correction_full_above, none at or below correction_none_below, a smoothstep between.
 template <int Dim>
 KernelCorrection<Dim> kernel_correction_of(const Mat<Dim>& moment, const ModelParameters& model) {
   const Mat<Dim> identity = Mat<Dim>::Identity();
