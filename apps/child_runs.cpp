@@ -132,12 +132,17 @@ void run_children(const BatchOptions& o, const fs::path& out, const std::string&
   const std::atomic<bool>& stop = install_stop_signal_handlers();
   set_graceful_stop(true);  // the first signal is forwarded to the runs, which checkpoint
 
+  std::vector<std::size_t> order(runs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&runs](std::size_t a, std::size_t b) {
+    return runs[a].expected_cost > runs[b].expected_cost;
+  });
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0;
   bool forwarded = false;
   auto launch_more = [&]() {
     while (!stop.load() && static_cast<int>(running.size()) < jobs && next < runs.size()) {
-      ChildRun& run = runs[next++];
+      ChildRun& run = runs[order[next++]];
       run.summary = read_summary(run.directory);
       if (finished(run.summary)) {
         run.state = "skipped";

@@ -41,6 +41,9 @@ struct ChildRun {
   std::string title;  // "fill 0.30", as printed
   std::filesystem::path directory;
   std::vector<std::string> overrides;  // this run's --set, after the user's
+  // The run's cost relative to the batch's others (any unit): run_children starts the dearest
+  // first, so that the last to finish is a cheap one.
+  double expected_cost = 1.0;
   // pending, skipped (already finished), finished, failed, interrupted
   std::string state = "pending";
   int exit_status = 0;
@@ -48,7 +51,9 @@ struct ChildRun {
   bool done() const { return state == "finished" || state == "skipped"; }
 };
 
-// Runs the batch, `jobs` at a time, into o's folder, printing one line per start and end;
+// Runs the batch, `jobs` at a time, into o's folder, dearest first (longest processing time
+// first: with 2 jobs and fills 0.2 to 0.9 both finish together, where in the tabled order one
+// waits for the other's 0.9 alone), printing one line per start and end;
 // `what` opens the first line ("sweep of CASE over 8 fill levels").
 void run_children(const BatchOptions& o, const std::filesystem::path& out, const std::string& what,
                   std::vector<ChildRun>& runs);

@@ -363,6 +363,8 @@ int converge_command(const std::vector<std::string>& args) {
       run.title = title_of(s);
       run.label = run.title;
       run.overrides = setting_overrides(s, document, recorded);
+      // 2-D: particles go as dx^-2 and the acoustic time step's count as c0 / dx.
+      run.expected_cost = (std::isnan(s.c0) ? 1.0 : s.c0) / (s.dx * s.dx * s.dx);
       // Each setting is checked up front, as its run will read it: a dx the geometry cannot
       // take stops the study before any run starts.
       CaseSpec spec;

@@ -241,6 +241,7 @@ int sweep_command(const std::vector<std::string>& args) {
       level.title = "fill " + level.label;
       level.directory = out / ("fill_" + level.label);
       level.overrides = {"fill.fraction=" + level.label};
+      level.expected_cost = f;  // the particle count; the steps hardly depend on the fill
       levels.push_back(level);
     }
   } catch (const std::exception& e) {

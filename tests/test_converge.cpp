@@ -163,19 +163,26 @@ TEST(Converge, AnInterruptedStudyContinuesItsRunsFromTheirCheckpoints) {
   const fs::path log = out / "converge.log";
   const pid_t pid = start_binary(converge_args(out, more), log);
   ASSERT_GE(pid, 0);
+  // The dearer setting (dx 0.04) runs first; stopped in its gust, the cheaper one has not
+  // started.
   EXPECT_TRUE(wait_for_text(out / "dx_0.04" / "run.log", "[gust")) << file_text(log);
   kill(pid, SIGTERM);  // forwarded to the running setting, which checkpoints
   EXPECT_EQ(wait_for_exit(pid), 143) << file_text(log);
   const std::string stopped = file_text(log);
-  EXPECT_NE(stopped.find("dx 0.06: finished"), std::string::npos) << stopped;
   EXPECT_NE(stopped.find("dx 0.04: interrupted (exit 143)"), std::string::npos) << stopped;
+  EXPECT_EQ(stopped.find("dx 0.06: started"), std::string::npos) << stopped;
   EXPECT_NE(stopped.find("run the same command again"), std::string::npos) << stopped;
 
   const Result resumed = run_binary(converge_args(out, more), out / "resumed.log");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("dx 0.06: already finished"), std::string::npos) << resumed.output;
   EXPECT_NE(resumed.output.find("dx 0.04: continuing from checkpoint.h5"), std::string::npos)
       << resumed.output;
+  EXPECT_NE(resumed.output.find("dx 0.06: started"), std::string::npos) << resumed.output;
+  // Run again, the finished study starts nothing.
+  const Result again = run_binary(converge_args(out, more), out / "again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("dx 0.06: already finished"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("dx 0.04: already finished"), std::string::npos) << again.output;
   // The continued run is bit-identical to the uninterrupted one.
   for (const char* folder : {"dx_0.06", "dx_0.04"}) {
     EXPECT_EQ(file_text(out / folder / "pressures.csv"),

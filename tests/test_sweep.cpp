@@ -25,6 +25,12 @@ TEST(Sweep, TwoFillLevelsGiveSweepCsvAndTheWorstCaseAndResume) {
   const Result first = run_binary(args, out / "sweep.log");
   ASSERT_EQ(first.status, 0) << first.output;
   EXPECT_NE(first.output.find("worst case: fill 0."), std::string::npos) << first.output;
+  // The dearer level (more particles) starts first, so that the two jobs end together.
+  const auto started_50 = first.output.find("fill 0.50: started");
+  const auto started_30 = first.output.find("fill 0.30: started");
+  ASSERT_NE(started_50, std::string::npos) << first.output;
+  ASSERT_NE(started_30, std::string::npos) << first.output;
+  EXPECT_LT(started_50, started_30) << first.output;
 
   const auto rows = csv_rows(out / "sweep.csv");
   ASSERT_EQ(rows.size(), 1u + 2u * 20u);  // header, 2 levels x 10 compartments x 2 skins
