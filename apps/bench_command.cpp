@@ -152,11 +152,14 @@ int bench_command(const std::vector<std::string>& args) {
       std::printf("%8d %7llu %10.3f %22.4e %19.2f %20.4e\n", threads,
                   static_cast<unsigned long long>(arguments.steps), seconds, rate,
                   pairs / static_cast<double>(fluid), pairs * steps / seconds);
-      std::printf("%8s neighbour candidates found %llu times in %llu steps, %.2f per particle\n",
-                  "", static_cast<unsigned long long>(builds),
-                  static_cast<unsigned long long>(arguments.steps),
-                  static_cast<double>(run.integrator().rates().neighbours().candidate_count()) /
-                      static_cast<double>(fluid));
+      std::printf(
+          "%8s neighbour candidates found %llu times in %llu steps, %.2f per particle, skin "
+          "%.3g h\n",
+          "", static_cast<unsigned long long>(builds),
+          static_cast<unsigned long long>(arguments.steps),
+          static_cast<double>(run.integrator().rates().neighbours().candidate_count()) /
+              static_cast<double>(fluid),
+          run.integrator().neighbour_skin_over_h());
       // CPU time of all threads: with other work on the machine, steps x particles / CPU time
       // per thread tracks the code's cost better than the wall-clock rate.
       std::printf("%8s cpu %.3f s: %.4e particle-steps per CPU second\n", "", cpu_seconds,

@@ -218,6 +218,19 @@ TEST(Config, NumericalSchemesResolveAndBadChoicesAreNamed) {
   EXPECT_EQ(error_path(d), "/physics/viscous_correction/enabled");
 }
 
+// The adaptive Verlet skin is on unless a case turns it off, echoed in resolved.json, and a
+// value that is not a boolean is named.
+TEST(Config, AdaptiveSkinResolvesAndABadValueIsNamed) {
+  const CaseSpec spec = parse_case(minimal_case(), ".");
+  EXPECT_TRUE(spec.time.adaptive_skin);
+  EXPECT_EQ(spec.resolved["time"]["adaptive_skin"], true);
+  Json d = minimal_case();
+  d["time"]["adaptive_skin"] = false;
+  EXPECT_FALSE(parse_case(d, ".").time.adaptive_skin);
+  d["time"]["adaptive_skin"] = "yes";
+  EXPECT_EQ(error_path(d), "/time/adaptive_skin");
+}
+
 TEST(Config, MissingRequiredKeyIsNamed) {
   Json d = minimal_case();
   d["resolution"].erase("dx");

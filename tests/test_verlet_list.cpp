@@ -242,5 +242,65 @@ TEST(VerletList, AdamiBoundaryRunsDoNotDependOnTheSkin) {
   EXPECT_GT(largest_force, 0.0) << "the boundary took part";
 }
 
+// The adaptive skin (the default) grows where the candidates last under
+// Integrator::short_lived_candidates steps, here in a block stirred at c0 / 16 and stepped at
+// cfl 0.8 (particles move up to 0.05 h a step), and the run stays the one a search in every
+// step gives, bit for bit, with fewer searches than the fixed skin's; once the block is still,
+// the skin shrinks back.
+TEST(VerletList, AdaptiveSkinGrowsWhereCandidatesAreShortLivedAndChangesNoResult) {
+  const ModelParameters model = block_model(KernelType::cubic_spline);
+  const BodyForce<2> gravity(Vec<2>(0.0, -9.81),
+                             {std::make_shared<ZeroSignal>(), std::make_shared<ZeroSignal>()});
+  BlowUpGuard<2> lenient;
+  lenient.max_density_deviation = 1.0;
+  lenient.max_density_deficit = 1.0;
+  struct Variant {
+    double skin_over_h;
+    bool adaptive;
+  };
+  std::vector<SimulationState<2>> results;
+  std::vector<std::uint64_t> builds;
+  std::vector<double> skins;
+  for (const Variant v : {Variant{0.0, false}, Variant{0.1, false}, Variant{0.1, true}}) {
+    TimeStepControl control;
+    control.cfl = 0.8;
+    control.reorder_every = 25;
+    control.neighbour_skin_over_h = v.skin_over_h;
+    control.adaptive_skin = v.adaptive;
+    SimulationState<2> s = testing::jittered_block(31, model, 30, 20, 0.5, model.c0 / 16.0);
+    testing::add_wall_box(s, model, 30, 20);
+    Integrator<2> integrator(model, control, lenient);
+    integrator.initialise(s, gravity);
+    for (int step = 0; step < 40; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
+    results.push_back(s);
+    builds.push_back(integrator.rates().neighbours().build_count());
+    skins.push_back(integrator.neighbour_skin_over_h());
+    if (v.adaptive) {
+      // Still: damped hard, the candidates outlast the reorder interval and the skin shrinks.
+      integrator.set_damping_time(1e-6);
+      for (int step = 0; step < 60; ++step) integrator.step(s, gravity, integrator.stable_dt(s));
+      EXPECT_LT(integrator.neighbour_skin_over_h(), skins.back()) << "shrinks once still";
+      EXPECT_GE(integrator.neighbour_skin_over_h(), v.skin_over_h);
+    }
+  }
+  EXPECT_EQ(skins[1], 0.1) << "a fixed skin stays";
+  EXPECT_EQ(skins[2], Integrator<2>::max_skin_over_h) << "grown to the largest skin";
+  EXPECT_EQ(builds[0], 41u) << "no skin: a search in every step";
+  EXPECT_GE(builds[1], 30u) << "0.1 h lasts about a step here";
+  EXPECT_LE(builds[2], builds[1] / 2) << "the grown skin searches far less often";
+  for (std::size_t r = 1; r < results.size(); ++r) {
+    const auto& a = results[0].fluid;
+    const auto& b = results[r].fluid;
+    ASSERT_EQ(results[0].time, results[r].time);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.position[i], b.position[i]) << "variant " << r;
+      ASSERT_EQ(a.velocity[i], b.velocity[i]) << "variant " << r;
+      ASSERT_EQ(a.density[i], b.density[i]) << "variant " << r;
+    }
+    for (std::size_t w = 0; w < results[0].walls.size(); ++w)
+      ASSERT_EQ(results[0].walls.wall_force[w], results[r].walls.wall_force[w]);
+  }
+}
+
 }  // namespace
 }  // namespace sloshsph

@@ -665,6 +665,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     // Verlet skin of the neighbour candidates (0: searched every step); cost only, not results.
     spec.time.neighbour_skin_over_h = time.number(
         "neighbour_skin_over_h", spec.time.neighbour_skin_over_h, Range::closed(0.0, 1.0));
+    // Grow the skin (to 1 h) where the candidates last under 6 steps; cost only, not results.
+    spec.time.adaptive_skin = time.boolean("adaptive_skin", spec.time.adaptive_skin);
     time.derived("cfl_dt_at_rest", spec.time.cfl * spec.model.h / spec.model.c0);
     time.finish();
   }

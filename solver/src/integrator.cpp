@@ -14,6 +14,7 @@ Integrator<Dim>::Integrator(const ModelParameters& model, const TimeStepControl&
       guard_(guard),
       eos_{model.rho0, model.c0},
       rates_(model, box),
+      skin_over_h_(control.neighbour_skin_over_h),
       boundary_(model, TaitEos{model.rho0, model.c0}, box) {
   fluid_cells_.set_periodic(box);
   wall_cells_.set_periodic(box);
@@ -54,6 +55,22 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
   neighbours_step_ = state.step;
   neighbours_particles_ = state.fluid.size();
   neighbours_built_ = true;
+  candidates_step_ = state.step;
+}
+
+template <int Dim>
+void Integrator<Dim>::adapt_skin(std::uint64_t candidates_lasted, bool ran_out) {
+  if (!control_.adaptive_skin || control_.neighbour_skin_over_h <= 0.0) return;
+  double next = skin_over_h_;
+  // Only candidates that ran out say the skin is short: a reorder ends them at any age.
+  if (ran_out && candidates_lasted < short_lived_candidates) {
+    next = std::min(max_skin_over_h, skin_over_h_ * skin_growth);
+  } else if (candidates_lasted >= long_lived_candidates) {
+    next = std::max(control_.neighbour_skin_over_h, skin_over_h_ / skin_growth);
+  }
+  if (next == skin_over_h_) return;
+  skin_over_h_ = next;
+  walls_indexed_ = false;  // the wall cells and the boundary's index reach half the skin
 }
 
 template <int Dim>
@@ -73,7 +90,9 @@ void Integrator<Dim>::update_viscous_correction(SimulationState<Dim>& state) {
 
 template <int Dim>
 void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
-  if (!walls_indexed_ || reorder_step(state) || rates_.neighbours_need_rebuild(state.fluid)) {
+  const bool reorder = reorder_step(state);
+  if (!walls_indexed_ || reorder || rates_.neighbours_need_rebuild(state.fluid)) {
+    if (walls_indexed_) adapt_skin(state.step - candidates_step_, !reorder);
     rebuild_neighbours(state);
     return;
   }

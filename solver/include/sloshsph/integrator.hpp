@@ -24,6 +24,10 @@ struct TimeStepControl {
   // reused until a particle has moved half the skin (0: found anew every step). Results do
   // not depend on it; only the cost does.
   double neighbour_skin_over_h = 0.2;
+  // Adapt the skin to how long the candidates last (Integrator::adapt_skin): from
+  // neighbour_skin_over_h up to max_skin_over_h while they last under
+  // short_lived_candidates steps, back down once they outlast long_lived_candidates.
+  bool adaptive_skin = true;
 };
 
 template <int Dim>
@@ -72,12 +76,29 @@ class Integrator {
   // Renormalised viscosity: the scales from the moments of the fluid pairs and of the no-slip
   // boundary, before every acceleration.
   void update_viscous_correction(SimulationState<Dim>& state);
-  double neighbour_skin() const { return control_.neighbour_skin_over_h * model_.h; }
+  double neighbour_skin() const { return skin_over_h_ * model_.h; }
+  double neighbour_skin_over_h() const { return skin_over_h_; }
+  // The adaptive skin's bounds and its targets for the candidates' lifetime, in steps. A
+  // rebuild (cell list, candidate search, boundary pairs) costs about seven list refreshes
+  // (bench/README.md); candidates that last 2 steps, as in the wing tanks' c0 = 40 m/s tails
+  // (3 to 4 m/s flows at dt = 1.2e-4 s), spend a third of the step searching: there, from
+  // the 80 % tank at t = 2 s of the gust, 2 threads, skins of 0.3 to 1 h (candidates lasting
+  // 4.4 to 10 steps) all ran 5.9e6 to 6.0e6 particle-steps/s against 4.9e6 to 5.5e6 at
+  // 0.2 h (3.2 steps). Growing by half while they last under 6 steps lands in that flat
+  // optimum; a skin held past 20 steps finds more candidates than it needs.
+  static constexpr double max_skin_over_h = 1.0;
+  static constexpr std::uint64_t short_lived_candidates = 6;
+  static constexpr std::uint64_t long_lived_candidates = 20;
+  static constexpr double skin_growth = 1.5;
   // Radius of the fluid-boundary pair candidates: the support plus half the skin.
   double boundary_reach() const { return model_.support() + 0.5 * neighbour_skin(); }
 
  private:
   bool reorder_step(const SimulationState<Dim>& state) const;
+  // At a rebuild: the skin for the new candidates, from how many steps the old ones lasted
+  // and whether they ran out (a particle moved half the skin) or were ended by a reorder.
+  // Only the cost depends on it (the list is exact), so any skin gives the same run.
+  void adapt_skin(std::uint64_t candidates_lasted, bool ran_out);
 
   ModelParameters model_;
   PeriodicBox<Dim> box_;
@@ -93,6 +114,8 @@ class Integrator {
   std::uint64_t neighbours_step_ = 0;
   std::size_t neighbours_particles_ = 0;
   bool neighbours_built_ = false;
+  double skin_over_h_;                 // of the current candidates
+  std::uint64_t candidates_step_ = 0;  // step at which they were found
   double damping_time_ = 0.0;
   BoundaryModel<Dim> boundary_;  // Adami dummy particles; inert when the case has none
 };
