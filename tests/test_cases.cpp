@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -54,6 +55,38 @@ TEST(WingTankCases, DefaultsAreTheRecommendedSchemeAndTheStudyKeepsItsMethod) {
   }
   EXPECT_EQ(parse(load_case("cases/wingtank_80.json")).phases[1].sound_speed, 200.0);
   EXPECT_EQ(parse(load_case("cases/wingtank_30.json")).phases[1].sound_speed, 350.0);
+}
+
+// The wing-tank gusts lower c0 once the slams are over: every change must come after the
+// peak of every loaded skin (25 ms mean at least 2 % of the largest) in the committed
+// full-resolution run of the case as it stands, so that the peaks users read are those of the
+// gust's high c0, bit for bit.
+TEST(WingTankCases, SoundSpeedDropsComeAfterEveryLoadedSkinsPeak) {
+  for (const char* fill : {"30", "80"}) {
+    const CaseSpec spec = parse(load_case(std::string("cases/wingtank_") + fill + ".json"));
+    const Json summary = load_json_file(
+        (testing::source_dir() / "reference" / (std::string("wingtank_") + fill + "_adami") /
+         "whole_c0_drop_1s" / "summary.json")
+            .string());
+    ASSERT_EQ(summary.at("status"), "finished") << fill;
+    double largest = 0.0;
+    for (const auto& [skin, peak] : summary.at("peak_skin_pressure").items())
+      largest = std::max(largest, std::abs(peak.at("peak_pressure_pa").get<double>()));
+    double last_loaded_peak = 0.0;
+    int loaded = 0;
+    for (const auto& [skin, peak] : summary.at("peak_skin_pressure").items()) {
+      if (std::abs(peak.at("peak_pressure_pa").get<double>()) < 0.02 * largest) continue;
+      last_loaded_peak = std::max(last_loaded_peak, peak.at("time_s").get<double>());
+      ++loaded;
+    }
+    EXPECT_GE(loaded, 9) << fill;
+    const PhaseSpec& gust = spec.phases.at(1);
+    ASSERT_FALSE(gust.sound_speed_changes.empty()) << fill;
+    for (const auto& change : gust.sound_speed_changes) {
+      EXPECT_GT(change.at, last_loaded_peak) << fill;
+      EXPECT_LT(change.sound_speed, gust.sound_speed) << fill;
+    }
+  }
 }
 
 TEST(HydrostaticCase, PressureFollowsRhoGDepthAfterSettling) {
