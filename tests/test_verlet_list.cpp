@@ -153,6 +153,23 @@ TEST(VerletList, RebuildTriggerFiresAtHalfTheSkin) {
   EXPECT_TRUE(no_skin.neighbours_need_rebuild(s.fluid));
 }
 
+// Every run's fluid and Lennard-Jones wall forces the same as the first's, bit for bit.
+void expect_runs_identical(const std::vector<SimulationState<2>>& results) {
+  for (std::size_t r = 1; r < results.size(); ++r) {
+    const auto& a = results[0].fluid;
+    const auto& b = results[r].fluid;
+    ASSERT_EQ(results[0].time, results[r].time);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.id[i], b.id[i]) << "run " << r;
+      ASSERT_EQ(a.position[i], b.position[i]) << "run " << r;
+      ASSERT_EQ(a.velocity[i], b.velocity[i]) << "run " << r;
+      ASSERT_EQ(a.density[i], b.density[i]) << "run " << r;
+    }
+    for (std::size_t w = 0; w < results[0].walls.size(); ++w)
+      ASSERT_EQ(results[0].walls.wall_force[w], results[r].walls.wall_force[w]);
+  }
+}
+
 // 30 steps of the state `make_state()` gives under gravity at each skin (0.1 h and 0.3 h after
 // a search in every step), reordered every 11 steps: the final states and the builds.
 struct SkinRuns {
@@ -192,19 +209,7 @@ TEST(VerletList, RunsDoNotDependOnTheSkin) {
   EXPECT_LE(builds[2], builds[1]);
   EXPECT_LT(builds[2], 10u);
   EXPECT_LT(builds[1], builds[0]);
-  for (std::size_t r = 1; r < results.size(); ++r) {
-    const auto& a = results[0].fluid;
-    const auto& b = results[r].fluid;
-    ASSERT_EQ(results[0].time, results[r].time);
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a.id[i], b.id[i]) << "skin " << r;
-      ASSERT_EQ(a.position[i], b.position[i]) << "skin " << r;
-      ASSERT_EQ(a.velocity[i], b.velocity[i]) << "skin " << r;
-      ASSERT_EQ(a.density[i], b.density[i]) << "skin " << r;
-    }
-    for (std::size_t w = 0; w < results[0].walls.size(); ++w)
-      ASSERT_EQ(results[0].walls.wall_force[w], results[r].walls.wall_force[w]);
-  }
+  expect_runs_identical(results);
 }
 
 // The same with Adami dummy boundary particles (no-slip, so that every boundary term runs): the
@@ -288,18 +293,7 @@ TEST(VerletList, AdaptiveSkinGrowsWhereCandidatesAreShortLivedAndChangesNoResult
   EXPECT_EQ(builds[0], 41u) << "no skin: a search in every step";
   EXPECT_GE(builds[1], 30u) << "0.1 h lasts about a step here";
   EXPECT_LE(builds[2], builds[1] / 2) << "the grown skin searches far less often";
-  for (std::size_t r = 1; r < results.size(); ++r) {
-    const auto& a = results[0].fluid;
-    const auto& b = results[r].fluid;
-    ASSERT_EQ(results[0].time, results[r].time);
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a.position[i], b.position[i]) << "variant " << r;
-      ASSERT_EQ(a.velocity[i], b.velocity[i]) << "variant " << r;
-      ASSERT_EQ(a.density[i], b.density[i]) << "variant " << r;
-    }
-    for (std::size_t w = 0; w < results[0].walls.size(); ++w)
-      ASSERT_EQ(results[0].walls.wall_force[w], results[r].walls.wall_force[w]);
-  }
+  expect_runs_identical(results);
 }
 
 }  // namespace
