@@ -171,7 +171,8 @@ void expect_runs_identical(const std::vector<SimulationState<2>>& results) {
 }
 
 // 30 steps of the state `make_state()` gives under gravity at each skin (0.1 h and 0.3 h after
-// a search in every step), reordered every 11 steps: the final states and the builds.
+// a search in every step; the adaptive skin, the default, starts from each), reordered every
+// 11 steps: the final states and the builds.
 struct SkinRuns {
   std::vector<SimulationState<2>> results;
   std::vector<std::uint64_t> builds;

@@ -80,7 +80,7 @@ class Integrator {
   double neighbour_skin_over_h() const { return skin_over_h_; }
   // The adaptive skin's bounds and its targets for the candidates' lifetime, in steps. A
   // rebuild (cell list, candidate search, boundary pairs) costs about seven list refreshes
-  // (bench/README.md); candidates that last 2 steps, as in the wing tanks' c0 = 40 m/s tails
+  // (bench/README.md); candidates that last 3 steps, as in the wing tanks' c0 = 40 m/s tails
   // (3 to 4 m/s flows at dt = 1.2e-4 s), spend a third of the step searching: there, from
   // the 80 % tank at t = 2 s of the gust, 2 threads, skins of 0.3 to 1 h (candidates lasting
   // 4.4 to 10 steps) all ran 5.9e6 to 6.0e6 particle-steps/s against 4.9e6 to 5.5e6 at
