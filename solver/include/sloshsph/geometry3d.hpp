@@ -1,0 +1,82 @@
+#pragma once
+// 3-D tank geometry: the wing box. Axes as in 2-D, with the chord added: x along the span
+// (0 at the root, positive outboard), y normal to the wing (up; the lower skin is y = 0), z
+// along the chord (the front spar is z = 0, the rear spar z = chord(x)). The 2-D section is the
+// plane z = const, so gravity tilted by the dihedral lies in the x-y plane in both.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "sloshsph/geometry.hpp"
+
+namespace sloshsph {
+
+using Point3 = Eigen::Vector3d;
+
+// The wing box of issue 17: height and chord tapering linearly from root to tip, flat spars
+// and skins, ribs at equal span stations. Each rib has stringer castellation slots at both
+// skins (the 3-D form of the 2-D skin gaps): rectangular cut-outs `slot_width` wide along the
+// chord and `slot_fraction` of the local rib height high, one every `slot_pitch` of chord,
+// centred in the chord. The `ribs_with_holes` outboard ribs also have `holes_per_rib`
+// elliptical lightening holes at mid-height, evenly spread along the chord.
+struct WingBoxSpec {
+  double span = 9.0;
+  double root_height = 0.60;
+  double tip_height = 0.40;
+  double root_chord = 1.6;
+  double tip_chord = 1.0;
+  int rib_count = 9;
+  double slot_fraction = 0.06;  // slot height / local rib height
+  double slot_pitch = 0.15;     // m of chord between slot centres
+  double slot_width = 0.05;     // m of chord per slot
+  int ribs_with_holes = 4;      // counted from the outboard end
+  int holes_per_rib = 2;
+  double hole_height_fraction = 0.3;  // the ellipse's height / local rib height
+  double hole_width = 0.3;            // the ellipse's chordwise extent (m)
+  // Unlike 2-D, the box may be open and periodic along the chord (z): a 3-D tank of short
+  // chord that reproduces the 2-D section (the 2-D/3-D consistency case); then no spars.
+  bool periodic_chord = false;
+
+  double height_at(double x) const { return root_height + (tip_height - root_height) * x / span; }
+  double chord_at(double x) const { return root_chord + (tip_chord - root_chord) * x / span; }
+};
+
+// Which wall a point of the box's surface belongs to.
+enum class BoxFace { lower_skin, upper_skin, front_spar, rear_spar, root, tip };
+
+struct TankGeometry3 {
+  WingBoxSpec box;
+  std::vector<double> stations;  // compartment c spans stations[c] <= x < stations[c + 1]
+  std::vector<std::string> compartment_names;
+
+  std::size_t compartment_count() const { return stations.empty() ? 0 : stations.size() - 1; }
+  double volume() const;
+  double compartment_volume(std::size_t c) const;
+  // The compartment's lower-skin area: what the analytic check m_c a_n / A divides by.
+  double compartment_skin_area(std::size_t c) const;
+  bool inside(const Point3& p) const;
+  // Distance from p (inside) to the nearest wall: skins, spars, end walls or rib plates
+  // (a slot or a hole is no wall).
+  double distance_to_walls(const Point3& p) const;
+  double distance_to_ribs(const Point3& p) const;
+  // Whether the straight path from a to b crosses a rib where it is solid.
+  bool rib_between(const Point3& a, const Point3& b) const;
+  // Whether the rib plate at station index r (0 .. rib_count - 1) is solid at chord z and
+  // height y (false in a slot or a hole, or outside the box's section).
+  bool rib_solid(std::size_t r, double y, double z) const;
+  // -1 outside the stations.
+  int compartment_of(const Point3& p) const;
+  double compartment_width(std::size_t c) const { return stations[c + 1] - stations[c]; }
+  void bounds(Point3& lower, Point3& upper) const;
+  // The face nearest to p (outside or inside) and its inward unit normal.
+  BoxFace nearest_face(const Point3& p, Point3& inward_normal, double& distance) const;
+  // Volume of the box below the plane up . p = level (up need not be in the x-y plane).
+  double volume_below(const Point3& up, double level) const;
+};
+
+TankGeometry3 make_wing_box(const WingBoxSpec& spec);
+
+// The level (along up) below which `fraction` of the box's volume lies.
+double fill_level(const TankGeometry3& geometry, const Point3& up, double fraction);
+
+}  // namespace sloshsph
