@@ -11,12 +11,14 @@ add_library(sloshsph_solver
   src/checkpoint.cpp
   src/config.cpp
   src/geometry.cpp
+  src/geometry3d.cpp
   src/guard.cpp
   src/integrator.cpp
   src/output_file.cpp
   src/rates.cpp
   src/run.cpp
   src/scene.cpp
+  src/scene3d.cpp
   src/validation.cpp
 )
 target_include_directories(sloshsph_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

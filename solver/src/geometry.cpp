@@ -124,7 +124,7 @@ void TankGeometry::bounds(Point2& lower, Point2& upper) const {
   }
 }
 
-static std::vector<std::string> numbered_names(std::size_t count) {
+std::vector<std::string> numbered_names(std::size_t count) {
   std::vector<std::string> names;
   for (std::size_t c = 0; c < count; ++c) {
     char name[32];

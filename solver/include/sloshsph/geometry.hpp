@@ -79,4 +79,7 @@ double polygon_area(const Polyline2& polygon);  // signed, positive when counter
 Polyline2 clip_below(const Polyline2& polygon, const Point2& direction, double level);
 double segment_distance(const Point2& p, const Point2& a, const Point2& b);
 
+// Compartment names "C01", "C02", ...: shared by the 2-D tanks and the 3-D wing box.
+std::vector<std::string> numbered_names(std::size_t count);
+
 }  // namespace sloshsph

@@ -4,6 +4,7 @@
 // along the chord (the front spar is z = 0, the rear spar z = chord(x)). The 2-D section is the
 // plane z = const, so gravity tilted by the dihedral lies in the x-y plane in both.
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,11 @@ struct TankGeometry3 {
 };
 
 TankGeometry3 make_wing_box(const WingBoxSpec& spec);
+
+// The planar quad of `face` between span stations x0 < x1 (the root and tip ignore them), as
+// corners p00, p10, p11, p01 in order: p00 -> p10 runs along the span on the skins and spars,
+// and (p10 - p00) x (p01 - p00) points into the box. Shared by the distances and the scene.
+std::array<Point3, 4> face_corners(const WingBoxSpec& box, BoxFace face, double x0, double x1);
 
 // The level (along up) below which `fraction` of the box's volume lies.
 double fill_level(const TankGeometry3& geometry, const Point3& up, double fraction);
