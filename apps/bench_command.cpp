@@ -80,6 +80,9 @@ double peak_resident_bytes() {
   return static_cast<double>(usage.ru_maxrss) * 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+template <int Dim>
+int bench_case(const BenchArguments& arguments, const CaseSpec& spec);
+
 }  // namespace
 
 int bench_command(const std::vector<std::string>& args) {
@@ -97,19 +100,25 @@ int bench_command(const std::vector<std::string>& args) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
+  return spec.dimension == 3 ? bench_case<3>(arguments, spec) : bench_case<2>(arguments, spec);
+}
 
+namespace {
+
+template <int Dim>
+int bench_case(const BenchArguments& arguments, const CaseSpec& spec) {
   try {
     using Clock = std::chrono::steady_clock;
     // No analyzers or observers: the run only steps. The settling steps (the case's first,
     // damped phase) take the fill off its lattice so that the timed steps see a real state.
-    TankRun run(spec);
+    BasicTankRun<Dim> run(spec);
     const std::size_t fluid = run.state().fluid.size();
     std::printf("bench %s: %zu fluid + %zu wall particles, dx = %g m, h = %g m\n",
                 spec.name.c_str(), fluid, run.state().walls.size(), spec.model.dx, spec.model.h);
     if (arguments.from) {
       // The state where a run spends its time (mid-gust, say) instead of the settle's start.
       try {
-        run.restore(read_checkpoint(*arguments.from));
+        run.restore(read_checkpoint<Dim>(*arguments.from));
       } catch (const std::exception& e) {
         std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
         return 2;
@@ -180,5 +189,7 @@ int bench_command(const std::vector<std::string>& args) {
     return 1;
   }
 }
+
+}  // namespace
 
 }  // namespace sloshsph::app

@@ -59,7 +59,8 @@ void write_json(const std::filesystem::path& file, const Json& value) {
   write_file_atomically(file, value.dump(2) + '\n');
 }
 
-void print_summary(const TankRun& run, const Json& summary) {
+template <class Run>
+void print_summary(const Run& run, const Json& summary) {
   std::printf("\nsummary of %s\n", run.spec().name.c_str());
   std::printf("  fluid particles          %zu (walls %zu)\n", run.state().fluid.size(),
               run.state().walls.size());
@@ -107,8 +108,7 @@ void print_summary(const TankRun& run, const Json& summary) {
     if (report.fill_fractions.size() < 2) continue;
     std::printf("  fill fractions at end of %s:", report.name.c_str());
     for (std::size_t c = 0; c < report.fill_fractions.size(); ++c) {
-      std::printf(" %s %.3f", run.spec().geometry.compartment_names[c].c_str(),
-                  report.fill_fractions[c]);
+      std::printf(" %s %.3f", compartment_names(run.spec())[c].c_str(), report.fill_fractions[c]);
     }
     std::printf("\n");
   }
@@ -116,8 +116,9 @@ void print_summary(const TankRun& run, const Json& summary) {
       summary["pressure_samples"].get<std::size_t>() > 0) {
     std::printf("  peak |pressure| per skin (Pa at s):\n");
     for (const auto& [name, peak] : summary["peak_skin_pressure"].items()) {
-      std::printf("    %-6s %11.1f at %.3f\n", name.c_str(), peak["peak_pressure_pa"].get<double>(),
-                  peak["time_s"].get<double>());
+      std::printf("    %-6s %11.1f at %.3f\n", name.c_str(),
+                  peak["peak_pressure_pa"].template get<double>(),
+                  peak["time_s"].template get<double>());
     }
   }
   if (summary.contains("analytic_check")) {
@@ -164,7 +165,8 @@ std::string continue_command(const RunArguments& a, const std::filesystem::path&
 // Exit status of a run stopped because an output could not be written (disk full, I/O error).
 constexpr int output_error_status = 4;
 
-void report_output_error(const OutputError& e, const TankRun& run, const RunArguments& a,
+template <class Run>
+void report_output_error(const OutputError& e, const Run& run, const RunArguments& a,
                          const std::filesystem::path& out) {
   const CheckpointRecord& good = run.last_checkpoint_record();
   if (good.file.empty()) {
@@ -179,15 +181,28 @@ void report_output_error(const OutputError& e, const TankRun& run, const RunArgu
                continue_command(a, out, good.file).c_str());
 }
 
+// What run_command reads before it knows the case's dimension.
+struct RunInputs {
+  RunArguments arguments;
+  CaseSpec spec;
+#ifdef SLOSHSPH_HAVE_VIZ
+  viz::OutputPlan viz_plan;
+#endif
+};
+
+template <int Dim>
+int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag);
+
 }  // namespace
 
 int run_command(const std::vector<std::string>& args) {
   // From the start: a signal during set-up or restore stops at once (nothing to save yet).
   const std::atomic<bool>& stop_flag = install_stop_signal_handlers();
-  RunArguments arguments;
-  CaseSpec spec;
+  RunInputs inputs;
+  RunArguments& arguments = inputs.arguments;
+  CaseSpec& spec = inputs.spec;
 #ifdef SLOSHSPH_HAVE_VIZ
-  viz::OutputPlan viz_plan;
+  viz::OutputPlan& viz_plan = inputs.viz_plan;
 #endif
   try {
     arguments = parse_arguments(args);
@@ -208,11 +223,22 @@ int run_command(const std::vector<std::string>& args) {
     return 2;
   }
   if (arguments.threads > 0) omp_set_num_threads(arguments.threads);
+  return spec.dimension == 3 ? run_case<3>(inputs, stop_flag) : run_case<2>(inputs, stop_flag);
+}
 
+namespace {
+
+template <int Dim>
+int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
+  const RunArguments& arguments = inputs.arguments;
+  CaseSpec& spec = inputs.spec;
+#ifdef SLOSHSPH_HAVE_VIZ
+  viz::OutputPlan& viz_plan = inputs.viz_plan;
+#endif
   try {
     const std::filesystem::path out =
         arguments.out ? *arguments.out : std::filesystem::path("runs") / spec.name;
-    TankRun run(spec);
+    BasicTankRun<Dim> run(spec);
     spec.resolved["derived"]["fluid_particles"] = run.state().fluid.size();
     spec.resolved["derived"]["wall_particles"] = run.state().walls.size();
     spec.resolved["derived"]["threads"] = omp_get_max_threads();
@@ -246,7 +272,7 @@ int run_command(const std::vector<std::string>& args) {
 #endif
     if (arguments.from) {
       try {
-        run.restore(read_checkpoint(*arguments.from));
+        run.restore(read_checkpoint<Dim>(*arguments.from));
       } catch (const CheckpointError& e) {
         std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
         return 2;
@@ -328,5 +354,7 @@ int run_command(const std::vector<std::string>& args) {
     return 1;
   }
 }
+
+}  // namespace
 
 }  // namespace sloshsph::app

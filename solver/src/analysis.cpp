@@ -89,11 +89,13 @@ void PeriodicHistory::restore(const Json& saved) {
   csv_.resume(saved.at(bytes_key_).get<std::uint64_t>());
 }
 
-CompartmentTally tally_compartments(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
-  CompartmentTally t;
+template <int Dim>
+BasicCompartmentTally<Dim> tally_compartments(const TankGeometryOf<Dim>& geometry,
+                                              const ParticleSet<Dim>& fluid) {
+  BasicCompartmentTally<Dim> t;
   const std::size_t n = geometry.compartment_count();
   t.mass.assign(n, 0.0);
-  t.moment.assign(n, Point2::Zero());
+  t.moment.assign(n, Vec<Dim>::Zero());
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     const double m = fluid.mass[i];
     t.total_mass += m;
@@ -106,8 +108,16 @@ CompartmentTally tally_compartments(const TankGeometry& geometry, const Particle
   return t;
 }
 
+template BasicCompartmentTally<2> tally_compartments<2>(const TankGeometry&, const ParticleSet<2>&);
+template BasicCompartmentTally<3> tally_compartments<3>(const TankGeometry3&,
+                                                        const ParticleSet<3>&);
+
 double compartment_fill(const TankGeometry& geometry, std::size_t c, double mass, double rho0) {
   return mass / rho0 / std::abs(polygon_area(geometry.compartment_outline(c)));
+}
+
+double compartment_fill(const TankGeometry3& geometry, std::size_t c, double mass, double rho0) {
+  return mass / rho0 / geometry.compartment_volume(c);
 }
 
 std::vector<double> lattice_full_masses(const TankGeometry& geometry, const FillSpec& fill,
@@ -119,16 +129,38 @@ std::vector<double> lattice_full_masses(const TankGeometry& geometry, const Fill
   ParticleSet<2> fluid;
   // Masses do not depend on the densities, so neither gravity nor c0 matters here.
   place_fluid(geometry, full, Point2(0.0, 1.0), 0.0, TaitEos{rho0, 1.0}, fluid);
-  return tally_compartments(geometry, fluid).mass;
+  return tally_compartments<2>(geometry, fluid).mass;
 }
+
+std::vector<double> lattice_full_masses(const TankGeometry3& geometry, const FillSpec& fill,
+                                        double rho0) {
+  FillSpec full = fill;
+  full.fraction = 1.0;
+  ParticleSet<3> fluid;
+  place_fluid(geometry, full, Point3(0.0, 1.0, 0.0), 0.0, TaitEos{rho0, 1.0}, fluid);
+  return tally_compartments<3>(geometry, fluid).mass;
+}
+
+namespace {
+// What the full-compartment check m_c a_n / w (2-D) or m_c a_n / A (3-D) divides by.
+double analytic_base(const TankGeometry& geometry, std::size_t c) {
+  return geometry.compartment_width(c);
+}
+double analytic_base(const TankGeometry3& geometry, std::size_t c) {
+  return geometry.compartment_skin_area(c);
+}
+// Axis names of the CoG columns.
+constexpr const char* axis_names[] = {"x", "y", "z"};
+}  // namespace
 
 // ---------------------------------------------------------------- skin pressures
 
-SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry,
-                                         std::vector<SkinSegment> segments, double every,
-                                         const std::filesystem::path& directory,
-                                         const std::string& analytic_compartment, double rho0,
-                                         double full_mass)
+template <int Dim>
+SkinPressureSampler<Dim>::SkinPressureSampler(const TankGeometryOf<Dim>& geometry,
+                                              std::vector<SkinSegment> segments, double every,
+                                              const std::filesystem::path& directory,
+                                              const std::string& analytic_compartment, double rho0,
+                                              double full_mass)
     : geometry_(geometry),
       segments_(std::move(segments)),
       every_(every),
@@ -151,7 +183,9 @@ SkinPressureSampler::SkinPressureSampler(const TankGeometry& geometry,
   peak_time_.assign(segments_.size(), 0.0);
 }
 
-void SkinPressureSampler::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void SkinPressureSampler<Dim>::begin_phase(const PhaseSpec& phase,
+                                           const SimulationState<Dim>& state) {
   csv_.ensure_open();
   if (check_csv_) check_csv_->ensure_open();
   recording_ = phase.record;
@@ -162,12 +196,14 @@ void SkinPressureSampler::begin_phase(const PhaseSpec& phase, const SimulationSt
   body_normal_time_ = 0.0;
 }
 
-void SkinPressureSampler::after_step(const SimulationState<2>& state, const Point2& body_force) {
+template <int Dim>
+void SkinPressureSampler<Dim>::after_step(const SimulationState<Dim>& state,
+                                          const Vec<Dim>& body_force) {
   if (!recording_) return;
   const double dt = state.dt;
   // Lennard-Jones wall particles and dummy boundary particles alike carry the force the fluid
   // exerts on them; only one of the two sets has skin segments in a given case.
-  for (const ParticleSet<2>* walls : {&state.walls, &state.boundary}) {
+  for (const ParticleSet<Dim>* walls : {&state.walls, &state.boundary}) {
     for (std::size_t w = 0; w < walls->size(); ++w) {
       const int s = walls->segment[w];
       if (s < 0) continue;
@@ -180,7 +216,8 @@ void SkinPressureSampler::after_step(const SimulationState<2>& state, const Poin
   if (state.time - window_start_ >= every_ * (1.0 - 1e-9)) write_row(state);
 }
 
-void SkinPressureSampler::write_row(const SimulationState<2>& state) {
+template <int Dim>
+void SkinPressureSampler<Dim>::write_row(const SimulationState<Dim>& state) {
   const double t = state.time;
   std::ostream& csv = csv_.row();
   csv << t;
@@ -198,9 +235,9 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
   if (check_csv_) {
     const std::size_t c = static_cast<std::size_t>(check_compartment_);
     const double computed = pressure[2 * c + 1] - pressure[2 * c];
-    const double mass = tally_compartments(geometry_, state.fluid).mass[c];
+    const double mass = tally_compartments<Dim>(geometry_, state.fluid).mass[c];
     const double normal_acceleration = -body_normal_time_ / window_time_;
-    const double analytic = mass * normal_acceleration / geometry_.compartment_width(c);
+    const double analytic = mass * normal_acceleration / analytic_base(geometry_, c);
     const double fill = compartment_fill(geometry_, c, mass, rho0_);
     min_fill_ = std::min(min_fill_, fill);
     min_share_ = std::min(min_share_, full_mass_ > 0.0 ? mass / full_mass_ : 0.0);
@@ -216,12 +253,14 @@ void SkinPressureSampler::write_row(const SimulationState<2>& state) {
   body_normal_time_ = 0.0;
 }
 
-double SkinPressureSampler::analytic_relative_l2() const {
+template <int Dim>
+double SkinPressureSampler<Dim>::analytic_relative_l2() const {
   return reference2_ > 0.0 ? std::sqrt(error2_ / reference2_)
                            : std::numeric_limits<double>::quiet_NaN();
 }
 
-void SkinPressureSampler::summarise(Json& summary) const {
+template <int Dim>
+void SkinPressureSampler<Dim>::summarise(Json& summary) const {
   Json peaks = Json::object();
   for (std::size_t s = 0; s < segments_.size(); ++s) {
     peaks[segments_[s].name] = {{"peak_pressure_pa", peak_[s]}, {"time_s", peak_time_[s]}};
@@ -244,7 +283,8 @@ void SkinPressureSampler::summarise(Json& summary) const {
   }
 }
 
-Json SkinPressureSampler::save_state() const {
+template <int Dim>
+Json SkinPressureSampler<Dim>::save_state() const {
   return {{"recording", recording_},
           {"phase", phase_},
           {"window_start", window_start_},
@@ -262,7 +302,8 @@ Json SkinPressureSampler::save_state() const {
           {"check_csv_bytes", check_csv_ ? check_csv_->bytes() : 0}};
 }
 
-void SkinPressureSampler::restore_state(const Json& saved) {
+template <int Dim>
+void SkinPressureSampler<Dim>::restore_state(const Json& saved) {
   const auto force_time = doubles(saved, "force_time");
   if (force_time.size() != segments_.size()) {
     throw std::runtime_error("checkpointed skin pressures have " +
@@ -293,16 +334,20 @@ void SkinPressureSampler::restore_state(const Json& saved) {
 
 // ---------------------------------------------------------------- centre of gravity
 
-CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, double rho0,
-                                               double every, const std::filesystem::path& directory)
+template <int Dim>
+CentreOfGravitySampler<Dim>::CentreOfGravitySampler(const TankGeometryOf<Dim>& geometry,
+                                                    double rho0, double every,
+                                                    const std::filesystem::path& directory)
     : geometry_(geometry),
       rho0_(rho0),
       cog_csv_(
           directory / "cog.csv",
           [&] {
-            std::string header = "t,x,y";
-            for (const auto& name : geometry.compartment_names)
-              header += "," + name + "_x," + name + "_y";
+            std::string header = "t";
+            for (int d = 0; d < Dim; ++d) header += std::string(",") + axis_names[d];
+            for (const auto& name : geometry.compartment_names) {
+              for (int d = 0; d < Dim; ++d) header += "," + name + "_" + axis_names[d];
+            }
             return header;
           }(),
           every, "cog_csv_bytes"),
@@ -313,34 +358,41 @@ CentreOfGravitySampler::CentreOfGravitySampler(const TankGeometry& geometry, dou
         return header;
       }()) {}
 
-Json CentreOfGravitySampler::save_state() const {
+template <int Dim>
+Json CentreOfGravitySampler<Dim>::save_state() const {
   Json saved = {{"compartments_csv_bytes", compartments_csv_.bytes()}};
   cog_csv_.save(saved);
   return saved;
 }
 
-void CentreOfGravitySampler::restore_state(const Json& saved) {
+template <int Dim>
+void CentreOfGravitySampler<Dim>::restore_state(const Json& saved) {
   cog_csv_.restore(saved);
   compartments_csv_.resume(saved.at("compartments_csv_bytes").get<std::uint64_t>());
 }
 
-void CentreOfGravitySampler::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void CentreOfGravitySampler<Dim>::begin_phase(const PhaseSpec& phase,
+                                              const SimulationState<Dim>& state) {
   cog_csv_.begin_phase(phase.record, state.time);
   compartments_csv_.ensure_open();
 }
 
-void CentreOfGravitySampler::after_step(const SimulationState<2>& state, const Point2&) {
+template <int Dim>
+void CentreOfGravitySampler<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
   if (!cog_csv_.due(state.time)) return;
-  const CompartmentTally t = tally_compartments(geometry_, state.fluid);
-  const Point2 cog = t.total_moment / t.total_mass;
+  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry_, state.fluid);
+  const Vec<Dim> cog = t.total_moment / t.total_mass;
   std::ostream& cog_csv = cog_csv_.row();
   std::ostream& compartments_csv = compartments_csv_.row();
-  cog_csv << state.time << ',' << cog.x() << ',' << cog.y();
+  cog_csv << state.time;
+  for (int d = 0; d < Dim; ++d) cog_csv << ',' << cog[d];
   compartments_csv << state.time;
   for (std::size_t c = 0; c < t.mass.size(); ++c) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    const Point2 local = t.mass[c] > 0.0 ? Point2(t.moment[c] / t.mass[c]) : Point2(nan, nan);
-    cog_csv << ',' << local.x() << ',' << local.y();
+    const Vec<Dim> local = t.mass[c] > 0.0
+                               ? Vec<Dim>(t.moment[c] / t.mass[c])
+                               : Vec<Dim>::Constant(std::numeric_limits<double>::quiet_NaN());
+    for (int d = 0; d < Dim; ++d) cog_csv << ',' << local[d];
     compartments_csv << ',' << t.mass[c] << ',' << compartment_fill(geometry_, c, t.mass[c], rho0_);
   }
   cog_csv_.end_row();
@@ -402,7 +454,8 @@ void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2
 
 // ---------------------------------------------------------------- energy
 
-Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity) {
+template <int Dim>
+Energy fluid_energy(const ParticleSet<Dim>& fluid, const Vec<Dim>& gravity) {
   Energy e;
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     e.kinetic += 0.5 * fluid.mass[i] * fluid.velocity[i].squaredNorm();
@@ -411,11 +464,13 @@ Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity) {
   return e;
 }
 
-EnergyTracker::EnergyTracker(const Point2& gravity, double every,
-                             const std::filesystem::path& directory)
+template <int Dim>
+EnergyTracker<Dim>::EnergyTracker(const Vec<Dim>& gravity, double every,
+                                  const std::filesystem::path& directory)
     : gravity_(gravity), csv_(directory / "energy.csv", "phase,t,kinetic,potential", every) {}
 
-Json EnergyTracker::save_state() const {
+template <int Dim>
+Json EnergyTracker<Dim>::save_state() const {
   Json saved = {{"phase", phase_},
                 {"max_kinetic", max_kinetic_},
                 {"last_kinetic", last_kinetic_},
@@ -426,7 +481,8 @@ Json EnergyTracker::save_state() const {
   return saved;
 }
 
-void EnergyTracker::restore_state(const Json& saved) {
+template <int Dim>
+void EnergyTracker<Dim>::restore_state(const Json& saved) {
   phase_ = saved.at("phase").get<std::string>();
   max_kinetic_ = saved.at("max_kinetic").get<double>();
   last_kinetic_ = saved.at("last_kinetic").get<double>();
@@ -436,14 +492,16 @@ void EnergyTracker::restore_state(const Json& saved) {
   csv_.restore(saved);
 }
 
-void EnergyTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void EnergyTracker<Dim>::begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) {
   csv_.begin_phase(true, state.time);  // every phase
   phase_ = phase.name;
 }
 
-void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
+template <int Dim>
+void EnergyTracker<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
   if (!csv_.due(state.time)) return;
-  const Energy e = fluid_energy(state.fluid, gravity_);
+  const Energy e = fluid_energy<Dim>(state.fluid, gravity_);
   csv_.row() << phase_ << ',' << state.time << ',' << e.kinetic << ',' << e.potential;
   csv_.end_row();
   max_kinetic_ = std::max(max_kinetic_, e.kinetic);
@@ -452,7 +510,8 @@ void EnergyTracker::after_step(const SimulationState<2>& state, const Point2&) {
   last_total_ = e.kinetic + e.potential;
 }
 
-void EnergyTracker::summarise(Json& summary) const {
+template <int Dim>
+void EnergyTracker<Dim>::summarise(Json& summary) const {
   summary["energy"] = {{"max_kinetic_j", max_kinetic_},
                        {"final_kinetic_j", last_kinetic_},
                        {"total_change_j", last_total_ - first_total_}};
@@ -461,7 +520,7 @@ void EnergyTracker::summarise(Json& summary) const {
 // ---------------------------------------------------------------- extremes
 
 namespace {
-Json peak_json(const ExtremesTracker::Peak& p) {
+Json peak_json(const ExtremePeak& p) {
   return {{"speed", p.speed},
           {"speed_time", p.speed_time},
           {"compression", p.compression},
@@ -469,12 +528,13 @@ Json peak_json(const ExtremesTracker::Peak& p) {
           {"sound_speed", p.sound_speed},
           {"from", p.from}};
 }
-ExtremesTracker::Peak peak_from(const Json& j) {
+ExtremePeak peak_from(const Json& j) {
   return {j.at("speed").get<double>(),       j.at("speed_time").get<double>(),
           j.at("compression").get<double>(), j.at("compression_time").get<double>(),
           j.at("sound_speed").get<double>(), j.at("from").get<double>()};
 }
-void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
+template <int Dim>
+void raise_peak(ExtremePeak& p, const SimulationState<Dim>& state) {
   // The c0 the speed is measured against is the one in force then (a phase may change it).
   if (state.step_speed > p.speed) {
     p.speed = state.step_speed, p.speed_time = state.time, p.sound_speed = state.sound_speed;
@@ -485,12 +545,14 @@ void raise_peak(ExtremesTracker::Peak& p, const SimulationState<2>& state) {
 }
 }  // namespace
 
-ExtremesTracker::ExtremesTracker(double every, const std::filesystem::path& directory)
+template <int Dim>
+ExtremesTracker<Dim>::ExtremesTracker(double every, const std::filesystem::path& directory)
     : every_(every),
       csv_(directory / "extremes.csv", "phase,t,max_speed,max_speed_over_c0,max_compression,min_dt",
            every) {}
 
-void ExtremesTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void ExtremesTracker<Dim>::begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) {
   csv_.begin_phase(true, state.time + every_);  // every phase, each window's end
   phase_ = phase.name;
   window_ = Peak{};
@@ -501,7 +563,8 @@ void ExtremesTracker::begin_phase(const PhaseSpec& phase, const SimulationState<
   phases_.push_back({phase.name, phase_peak});
 }
 
-void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&) {
+template <int Dim>
+void ExtremesTracker<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
   if (phases_.empty()) return;
   raise_peak(window_, state);
   raise_peak(phases_.back().second, state);
@@ -517,7 +580,8 @@ void ExtremesTracker::after_step(const SimulationState<2>& state, const Point2&)
   window_min_dt_ = 0.0;
 }
 
-void ExtremesTracker::summarise(Json& summary) const {
+template <int Dim>
+void ExtremesTracker<Dim>::summarise(Json& summary) const {
   // Into the report of the finished phase of the same name (in order: a tracker added on a
   // restart knows only the phases since), and the phase in progress apart.
   Json& reports = summary["phases"];
@@ -542,7 +606,8 @@ void ExtremesTracker::summarise(Json& summary) const {
   }
 }
 
-Json ExtremesTracker::save_state() const {
+template <int Dim>
+Json ExtremesTracker<Dim>::save_state() const {
   Json phases = Json::array();
   for (const auto& [name, peak] : phases_)
     phases.push_back({{"name", name}, {"peak", peak_json(peak)}});
@@ -554,7 +619,8 @@ Json ExtremesTracker::save_state() const {
   return saved;
 }
 
-void ExtremesTracker::restore_state(const Json& saved) {
+template <int Dim>
+void ExtremesTracker<Dim>::restore_state(const Json& saved) {
   phase_ = saved.at("phase").get<std::string>();
   window_ = peak_from(saved.at("window"));
   window_min_dt_ = saved.at("window_min_dt").get<double>();
@@ -779,5 +845,16 @@ void PressureProfile::end_phase(const SimulationState<2>& state) {
 void PressureProfile::summarise(Json& summary) const {
   summary["hydrostatic_profile_max_relative_deviation"] = worst_deviation_;
 }
+
+template class SkinPressureSampler<2>;
+template class SkinPressureSampler<3>;
+template class CentreOfGravitySampler<2>;
+template class CentreOfGravitySampler<3>;
+template class EnergyTracker<2>;
+template class EnergyTracker<3>;
+template class ExtremesTracker<2>;
+template class ExtremesTracker<3>;
+template Energy fluid_energy<2>(const ParticleSet<2>&, const Vec<2>&);
+template Energy fluid_energy<3>(const ParticleSet<3>&, const Vec<3>&);
 
 }  // namespace sloshsph

@@ -128,7 +128,7 @@ void read_acceleration_table(const std::filesystem::path& file, const std::strin
   phase.peak_acceleration = peak;
 }
 
-PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
+PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir, int dimension) {
   PhaseSpec phase;
   phase.name = node.required_text("name");
   phase.duration = node.required_number("duration", Range::positive());
@@ -179,6 +179,13 @@ PhaseSpec parse_phase(ConfigNode node, const std::filesystem::path& case_dir) {
     phase.span = span.signal;
     phase.normal = normal.signal;
     phase.peak_acceleration = span.peak + normal.peak;
+    if (motion.has("chord")) {
+      if (dimension != 3)
+        throw ConfigError(motion.path() + "/chord", "a chordwise acceleration needs dimension 3");
+      const SignalWithPeak chord = parse_signal(motion.child("chord"));
+      phase.chord = chord.signal;
+      phase.peak_acceleration += chord.peak;
+    }
   }
   motion.finish();
   node.finish();
@@ -203,6 +210,49 @@ double PhaseSpec::next_stop_after(double t) const {
 }
 
 namespace {
+
+// geometry of a 3-D case: the wing box (geometry3d.hpp), every dimension a key with the
+// 2-D wing tank's value where one applies.
+TankGeometry3 parse_wing_box(ConfigNode node, std::string& type, bool& spar_pressures) {
+  type = node.choice("type", "wing_box", {"wing_box"});
+  WingBoxSpec box;
+  box.span = node.number("span", box.span, Range::positive());
+  box.root_height = node.number("root_height", box.root_height, Range::positive());
+  box.tip_height = node.number("tip_height", box.tip_height, Range::positive());
+  box.root_chord = node.number("root_chord", box.root_chord, Range::positive());
+  box.tip_chord = node.number("tip_chord", box.tip_chord, Range::positive());
+  box.rib_count = static_cast<int>(node.integer("rib_count", box.rib_count, Range::closed(0, 50)));
+  box.slot_fraction = node.number("slot_fraction", box.slot_fraction, Range::closed(0.04, 0.08));
+  box.slot_pitch = node.number("slot_pitch", box.slot_pitch, Range::positive());
+  box.slot_width =
+      node.number("slot_width", box.slot_width, Range{0.0, box.slot_pitch, false, false});
+  box.ribs_with_holes = static_cast<int>(
+      node.integer("ribs_with_holes", box.ribs_with_holes, Range::closed(0, box.rib_count)));
+  box.holes_per_rib =
+      static_cast<int>(node.integer("holes_per_rib", box.holes_per_rib, Range::closed(0, 20)));
+  box.hole_height_fraction =
+      node.number("hole_height_fraction", box.hole_height_fraction, Range::closed(0.0, 0.8));
+  box.hole_width = node.number("hole_width", box.hole_width, Range::non_negative());
+  box.periodic_chord = node.boolean("periodic_chord", false);
+  if (box.periodic_chord && box.root_chord != box.tip_chord) {
+    throw ConfigError(node.path() + "/tip_chord",
+                      "a wing box periodic along its chord needs tip_chord = root_chord");
+  }
+  spar_pressures = node.boolean("spar_pressures", false);
+  if (spar_pressures && box.periodic_chord)
+    throw ConfigError(node.path() + "/spar_pressures",
+                      "a box periodic along its chord has no spars");
+  if (box.periodic_chord) node.derived("periodic_axis", "z");
+  TankGeometry3 g;
+  try {
+    g = make_wing_box(box);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(node.path(), e.what());
+  }
+  node.derived("volume", g.volume());
+  node.finish();
+  return g;
+}
 
 TankGeometry parse_geometry(ConfigNode node, std::string& type) {
   type = node.choice("type", "box", {"box", "wing_tank", "channel", "periodic_box"});
@@ -406,10 +456,56 @@ void parse_probes(ConfigNode node, CaseSpec& spec) {
   node.finish();
 }
 
+// A wing box periodic along its chord: as check_periodic_resolution, for z.
+void check_chord_period(const CaseSpec& spec) {
+  const double chord = spec.geometry3.box.root_chord;
+  const double columns = chord / spec.model.dx;
+  if (std::abs(columns - std::round(columns)) > 1e-6 * columns) {
+    throw ConfigError("/geometry/root_chord",
+                      "a chord-periodic wing box's chord must be a "
+                      "multiple of resolution.dx (chord / dx = " +
+                          std::to_string(columns) + ")");
+  }
+  if (chord < 2.0 * 1.5 * spec.model.support()) {
+    throw ConfigError("/geometry/root_chord",
+                      "a chord-periodic wing box's chord must be at least three supports (6 h = " +
+                          std::to_string(6.0 * spec.model.h) + " m)");
+  }
+}
+
+// fill of a 3-D case: a fraction of the box's volume under the settle's gravity; the 2-D
+// lattice options (blocks, sloped or mode surfaces, compressed rows, initial velocity) are not
+// available in 3-D and are refused by name.
+void parse_fill_3d(ConfigNode fill, const Point2& up2, CaseSpec& spec) {
+  spec.fill.dx = spec.model.dx;
+  spec.fill.clearance =
+      fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
+  for (const char* key :
+       {"blocks", "surface_slope", "surface_mode_amplitude", "lattice", "initial_velocity"}) {
+    if (fill.has(key))
+      throw ConfigError(fill.path() + "/" + key, "is not available in a 3-D case (dimension 3)");
+  }
+  spec.fill.fraction = fill.required_number("fraction", Range{0.0, 1.0, true, false});
+  const Point3 up(up2.x(), up2.y(), 0.0);
+  Point3 lower, upper;
+  spec.geometry3.bounds(lower, upper);
+  double low = std::numeric_limits<double>::infinity();
+  for (int corner = 0; corner < 8; ++corner) {
+    const Point3 p((corner & 1) ? upper.x() : lower.x(), (corner & 2) ? upper.y() : lower.y(),
+                   (corner & 4) ? upper.z() : lower.z());
+    low = std::min(low, up.dot(p));
+  }
+  spec.fluid_height =
+      std::min(fill_level(spec.geometry3, up, *spec.fill.fraction) - low, upper.y() - lower.y());
+  fill.finish();
+}
+
 }  // namespace
 
-PeriodicBox<2> periodic_box(const CaseSpec& spec) {
+template <>
+PeriodicBox<2> periodic_box<2>(const CaseSpec& spec) {
   PeriodicBox<2> box;
+  if (spec.dimension != 2) return box;
   Point2 lower, upper;
   spec.geometry.bounds(lower, upper);
   for (int d = 0; d < 2; ++d) {
@@ -418,6 +514,16 @@ PeriodicBox<2> periodic_box(const CaseSpec& spec) {
     box.lower[d] = lower[d];
     box.length[d] = upper[d] - lower[d];
   }
+  return box;
+}
+
+template <>
+PeriodicBox<3> periodic_box<3>(const CaseSpec& spec) {
+  PeriodicBox<3> box;
+  if (spec.dimension != 3 || !spec.geometry3.box.periodic_chord) return box;
+  box.periodic[2] = true;
+  box.lower[2] = 0.0;
+  box.length[2] = spec.geometry3.box.root_chord;
   return box;
 }
 
@@ -436,7 +542,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   ConfigNode root(document, resolved, "");
   spec.name = root.text("name", "case");
   spec.description = root.text("description", "");
-  root.integer("dimension", 2, Range::closed(2, 2));
+  spec.dimension = static_cast<int>(root.integer("dimension", 2, Range::closed(2, 3)));
 
   {
     ConfigNode fluid = root.child("fluid");
@@ -454,7 +560,12 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     gravity.derived("vector", {spec.gravity_vector.x(), spec.gravity_vector.y()});
     gravity.finish();
   }
-  spec.geometry = parse_geometry(root.child("geometry"), spec.geometry_type);
+  if (spec.dimension == 3) {
+    spec.geometry3 =
+        parse_wing_box(root.child("geometry"), spec.geometry_type, spec.spar_pressures);
+  } else {
+    spec.geometry = parse_geometry(root.child("geometry"), spec.geometry_type);
+  }
   // A doubly periodic box has no floor: under gravity its fluid would fall for ever.
   if (spec.geometry_type == "periodic_box" && spec.gravity > 0.0) {
     throw ConfigError("/gravity/magnitude",
@@ -473,10 +584,13 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   resolution.derived("h", spec.model.h);
   resolution.finish();
   if (spec.geometry.periodic_x || spec.geometry.periodic_y) check_periodic_resolution(spec);
+  if (spec.geometry3.box.periodic_chord) check_chord_period(spec);
 
   const Point2 up =
       spec.gravity > 0.0 ? Point2(-spec.gravity_vector / spec.gravity) : Point2(0.0, 1.0);
-  {
+  if (spec.dimension == 3) {
+    parse_fill_3d(root.child("fill"), up, spec);
+  } else {
     ConfigNode fill = root.child("fill");
     spec.fill.dx = spec.model.dx;
     spec.fill.clearance =
@@ -528,7 +642,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   }
 
   for (ConfigNode phase : root.children("phases"))
-    spec.phases.push_back(parse_phase(phase, case_dir));
+    spec.phases.push_back(parse_phase(phase, case_dir, spec.dimension));
   if (spec.phases.empty()) throw ConfigError("/phases", "expected at least one phase");
   double peak_acceleration = 0.0;
   for (const auto& p : spec.phases)
@@ -709,7 +823,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     if (output.has("analytic_check")) {
       ConfigNode check = output.child("analytic_check");
       spec.output.analytic_compartment = check.text("compartment", "C01");
-      const auto& names = spec.geometry.compartment_names;
+      const auto& names = compartment_names(spec);
       if (std::find(names.begin(), names.end(), spec.output.analytic_compartment) == names.end()) {
         throw ConfigError(check.path() + "/compartment",
                           "no such compartment: " + spec.output.analytic_compartment);
@@ -721,6 +835,14 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       check.finish();
     } else {
       output.raw("analytic_check");
+    }
+    // Not yet written for 3-D: refused by name rather than silently left out.
+    if (spec.dimension == 3) {
+      for (const char* key : {"front", "profile", "probes"}) {
+        if (output.has(key))
+          throw ConfigError(output.path() + "/" + key,
+                            "is not available in a 3-D case yet (dimension 3)");
+      }
     }
     if (output.has("probes")) {
       parse_probes(output.child("probes"), spec);
@@ -787,8 +909,13 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
   Json derived = Json::object();
   derived["fluid_height"] = spec.fluid_height;
   derived["peak_body_force"] = peak_body_force;
-  derived["compartments"] = spec.geometry.compartment_count();
-  derived["tank_area"] = spec.geometry.area();
+  if (spec.dimension == 3) {
+    derived["compartments"] = spec.geometry3.compartment_count();
+    derived["tank_volume"] = spec.geometry3.volume();
+  } else {
+    derived["compartments"] = spec.geometry.compartment_count();
+    derived["tank_area"] = spec.geometry.area();
+  }
   resolved["derived"] = derived;
   spec.resolved = std::move(resolved);
   return spec;

@@ -402,13 +402,14 @@ constexpr ArraySpec kWallForce{"wall_force", "N/m",
                                "force per unit depth the fluid exerted on a wall particle"};
 constexpr ArraySpec kNormal{"normal", "1", "wall-normal unit vector into the fluid"};
 
-void write_particles(Writer& w, Handle& group, const ParticleSet<2>& set, ContentChecksum& sum) {
+template <int Dim>
+void write_particles(Writer& w, Handle& group, const ParticleSet<Dim>& set, ContentChecksum& sum) {
   const std::size_t n = set.size();
   w.attribute(group.get(), "count", static_cast<std::uint64_t>(n));
-  auto vectors = [&](const ArraySpec& spec, const std::vector<Vec<2>>& v) {
+  auto vectors = [&](const ArraySpec& spec, const std::vector<Vec<Dim>>& v) {
     const double* data = n ? v.data()->data() : nullptr;
-    w.array(group.get(), spec.name, data, n, 2, spec.units, spec.description);
-    sum.add(data, n * 2 * sizeof(double));
+    w.array(group.get(), spec.name, data, n, Dim, spec.units, spec.description);
+    sum.add(data, n * Dim * sizeof(double));
   };
   auto scalars = [&](const ArraySpec& spec, const auto& v) {
     w.array(group.get(), spec.name, v.data(), n, 1, spec.units, spec.description);
@@ -431,18 +432,19 @@ void write_particles(Writer& w, Handle& group, const ParticleSet<2>& set, Conten
   vectors(kNormal, set.normal);
 }
 
-void read_particles(const Reader& r, const std::string& name, ParticleSet<2>& set,
+template <int Dim>
+void read_particles(const Reader& r, const std::string& name, ParticleSet<Dim>& set,
                     ContentChecksum& sum) {
   Handle group = r.group(name);
   const auto count = r.attribute<std::uint64_t>(group.get(), "count", "/" + name);
-  const std::size_t n = r.rows(group.get(), name, kPosition.name, 2 * sizeof(double));
+  const std::size_t n = r.rows(group.get(), name, kPosition.name, Dim * sizeof(double));
   if (n != count)
     r.fail("/" + name + " says count " + std::to_string(count) + " but holds " + std::to_string(n));
   set.resize(n);
-  auto vectors = [&](const ArraySpec& spec, std::vector<Vec<2>>& v) {
+  auto vectors = [&](const ArraySpec& spec, std::vector<Vec<Dim>>& v) {
     double* data = n ? v.data()->data() : nullptr;
-    r.array(group.get(), name, spec.name, data, n, 2);
-    sum.add(data, n * 2 * sizeof(double));
+    r.array(group.get(), name, spec.name, data, n, Dim);
+    sum.add(data, n * Dim * sizeof(double));
   };
   auto scalars = [&](const ArraySpec& spec, auto& v) {
     r.array(group.get(), name, spec.name, v.data(), n, 1);
@@ -503,7 +505,8 @@ auto stored_value(const T& value) {
   }
 }
 
-void add_scalars_to_checksum(const RunSnapshot& s, ContentChecksum& sum) {
+template <class Snapshot>
+void add_scalars_to_checksum(const Snapshot& s, ContentChecksum& sum) {
   visit_run_scalars(s, [&](const char*, const auto& value) {
     if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::string>) {
       sum.add_text(value);
@@ -564,7 +567,8 @@ const Json& member(const Json& object, const std::string& key) {
 
 }  // namespace
 
-void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snapshot) {
+template <int Dim>
+void write_checkpoint(const std::filesystem::path& file, const BasicRunSnapshot<Dim>& snapshot) {
   QuietHdf5Errors quiet;
   std::filesystem::path temporary = file;
   temporary += ".tmp-" + std::to_string(::getpid());
@@ -582,7 +586,7 @@ void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snap
     w.attribute(root, "format_version", static_cast<std::int64_t>(snapshot.format_version));
     w.text_attribute(root, "case_name",
                      member(snapshot.resolved_case, "name").is_string()
-                         ? member(snapshot.resolved_case, "name").get<std::string>()
+                         ? member(snapshot.resolved_case, "name").template get<std::string>()
                          : std::string());
     const std::string case_text = snapshot.resolved_case.dump();
     w.text(root, "case", case_text, "the resolved case (JSON) the run was started from");
@@ -648,7 +652,8 @@ void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snap
   }
 }
 
-RunSnapshot read_checkpoint(const std::filesystem::path& file) {
+template <int Dim>
+BasicRunSnapshot<Dim> read_checkpoint(const std::filesystem::path& file) {
   QuietHdf5Errors quiet;
   const std::string name = file.string();
   if (!std::filesystem::is_regular_file(file))
@@ -667,7 +672,7 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
   }
   Reader r(h5.get(), name, std::filesystem::file_size(file));
   const hid_t root = h5.get();
-  RunSnapshot s;
+  BasicRunSnapshot<Dim> s;
   if (H5Aexists(root, "format") <= 0 || r.text_attribute(root, "format", "/") != kFormatName) {
     r.fail("is an HDF5 file but not a sloshsph checkpoint (no format = \"" +
            std::string(kFormatName) + "\")");
@@ -685,6 +690,12 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
     s.resolved_case = Json::parse(case_text);
   } catch (const Json::exception& e) {
     r.fail(std::string("/case is not valid JSON (") + e.what() + ")");
+  }
+  const Json& dimension = member(s.resolved_case, "dimension");
+  const int written_dimension = dimension.is_number_integer() ? dimension.get<int>() : 2;
+  if (written_dimension != Dim) {
+    r.fail("was written by a " + std::to_string(written_dimension) + "-D case, this run is " +
+           std::to_string(Dim) + "-D");
   }
   read_particles(r, "fluid", s.state.fluid, sum);
   read_particles(r, "walls", s.state.walls, sum);
@@ -735,7 +746,8 @@ RunSnapshot read_checkpoint(const std::filesystem::path& file) {
   return s;
 }
 
-std::vector<std::string> checkpoint_incompatibilities(const RunSnapshot& snapshot,
+template <int Dim>
+std::vector<std::string> checkpoint_incompatibilities(const BasicRunSnapshot<Dim>& snapshot,
                                                       const Json& resolved_case,
                                                       std::size_t fluid_particles,
                                                       std::size_t wall_particles) {
@@ -785,5 +797,43 @@ std::vector<std::string> checkpoint_incompatibilities(const RunSnapshot& snapsho
   }
   return out;
 }
+
+int checkpoint_dimension(const std::filesystem::path& file) {
+  QuietHdf5Errors quiet;
+  const std::string name = file.string();
+  if (!std::filesystem::is_regular_file(file))
+    throw CheckpointError("checkpoint " + name + ": no such file");
+  if (H5Fis_hdf5(name.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw CheckpointError("checkpoint " + name + ": not an HDF5 file, or truncated or corrupted");
+  }
+  Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_fclose_degree(access.get(), H5F_CLOSE_STRONG);
+  Handle h5(H5Fopen(name.c_str(), H5F_ACC_RDONLY, access.get()), H5Fclose);
+  if (!h5.valid()) {
+    throw CheckpointError("checkpoint " + name +
+                          ": cannot open (truncated or corrupted: " + hdf5_error_text() + ")");
+  }
+  Reader r(h5.get(), name, std::filesystem::file_size(file));
+  Json resolved;
+  try {
+    resolved = Json::parse(r.text(h5.get(), "", "case"));
+  } catch (const Json::exception& e) {
+    r.fail(std::string("/case is not valid JSON (") + e.what() + ")");
+  }
+  const Json& dimension = member(resolved, "dimension");
+  return dimension.is_number_integer() ? dimension.get<int>() : 2;
+}
+
+template void write_checkpoint<2>(const std::filesystem::path&, const BasicRunSnapshot<2>&);
+template void write_checkpoint<3>(const std::filesystem::path&, const BasicRunSnapshot<3>&);
+template BasicRunSnapshot<2> read_checkpoint<2>(const std::filesystem::path&);
+template BasicRunSnapshot<3> read_checkpoint<3>(const std::filesystem::path&);
+template std::vector<std::string> checkpoint_incompatibilities<2>(const BasicRunSnapshot<2>&,
+                                                                  const Json&, std::size_t,
+                                                                  std::size_t);
+template std::vector<std::string> checkpoint_incompatibilities<3>(const BasicRunSnapshot<3>&,
+                                                                  const Json&, std::size_t,
+                                                                  std::size_t);
 
 }  // namespace sloshsph

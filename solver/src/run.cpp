@@ -51,23 +51,89 @@ SceneInfo describe_scene(const CaseSpec& spec) {
   return s;
 }
 
-BlowUpGuard<2> make_guard(const CaseSpec& spec) {
-  BlowUpGuard<2> guard;
+// The wing box for viz: its twelve edges and each rib's section outline as polylines, and each
+// compartment's bounding box with its x-y side (z = 0) as the outline.
+SceneInfo describe_scene_3d(const CaseSpec& spec) {
+  SceneInfo s;
+  s.dim = 3;
+  s.case_name = spec.name;
+  const TankGeometry3& g = spec.geometry3;
+  const WingBoxSpec& box = g.box;
+  auto section = [&](double x) {
+    return std::vector<Eigen::Vector3d>{{x, 0.0, 0.0},
+                                        {x, box.height_at(x), 0.0},
+                                        {x, box.height_at(x), box.chord_at(x)},
+                                        {x, 0.0, box.chord_at(x)},
+                                        {x, 0.0, 0.0}};
+  };
+  const auto root = section(0.0), tip = section(box.span);
+  s.wall_polylines.push_back(root);
+  s.wall_polylines.push_back(tip);
+  for (std::size_t k = 0; k < 4; ++k) s.wall_polylines.push_back({root[k], tip[k]});
+  for (std::size_t r = 1; r + 1 < g.stations.size(); ++r)
+    s.wall_polylines.push_back(section(g.stations[r]));
+  for (std::size_t c = 0; c < g.compartment_count(); ++c) {
+    CompartmentInfo info;
+    info.name = g.compartment_names[c];
+    const double x0 = g.stations[c], x1 = g.stations[c + 1];
+    info.outline = {
+        {x0, 0.0, 0.0}, {x1, 0.0, 0.0}, {x1, box.height_at(x1), 0.0}, {x0, box.height_at(x0), 0.0}};
+    info.lower = Eigen::Vector3d(x0, 0.0, 0.0);
+    info.upper = Eigen::Vector3d(x1, std::max(box.height_at(x0), box.height_at(x1)),
+                                 std::max(box.chord_at(x0), box.chord_at(x1)));
+    s.compartments.push_back(info);
+  }
+  Point3 lower, upper;
+  g.bounds(lower, upper);
+  s.domain_lower = lower;
+  s.domain_upper = upper;
+  return s;
+}
+
+template <int Dim>
+SceneInfo scene_of(const CaseSpec& spec) {
+  if constexpr (Dim == 2) {
+    return describe_scene(spec);
+  } else {
+    return describe_scene_3d(spec);
+  }
+}
+
+template <int Dim>
+BlowUpGuard<Dim> make_guard(const CaseSpec& spec) {
+  BlowUpGuard<Dim> guard;
   guard.rho0 = spec.model.rho0;
   guard.max_density_deviation = spec.max_density_deviation;
   guard.max_density_deficit = spec.max_density_deficit;
-  Point2 lower, upper;
-  spec.geometry.bounds(lower, upper);
-  guard.domain_lower = lower - Point2::Constant(spec.domain_margin);
-  guard.domain_upper = upper + Point2::Constant(spec.domain_margin);
+  Vec<Dim> lower, upper;
+  tank_geometry<Dim>(spec).bounds(lower, upper);
+  guard.domain_lower = lower - Vec<Dim>::Constant(spec.domain_margin);
+  guard.domain_upper = upper + Vec<Dim>::Constant(spec.domain_margin);
   // Along a periodic axis the fluid is wrapped, never lost: no bound there.
-  const PeriodicBox<2> box = periodic_box(spec);
-  for (int d = 0; d < 2; ++d) {
+  const PeriodicBox<Dim> box = periodic_box<Dim>(spec);
+  for (int d = 0; d < Dim; ++d) {
     if (!box.is_periodic(d)) continue;
     guard.domain_lower[d] = -std::numeric_limits<double>::infinity();
     guard.domain_upper[d] = std::numeric_limits<double>::infinity();
   }
   return guard;
+}
+
+// The measured walls: 2-D skins; 3-D skins, and spars when the case asks.
+std::vector<SkinSegment> measured_segments(const TankGeometry& geometry, const CaseSpec&) {
+  return skin_segments(geometry);
+}
+std::vector<SkinSegment> measured_segments(const TankGeometry3& geometry, const CaseSpec& spec) {
+  return skin_segments(geometry, spec.spar_pressures);
+}
+
+// The unit vector against gravity (y without gravity).
+template <int Dim>
+Vec<Dim> up_of(const CaseSpec& spec) {
+  Vec<Dim> up = Vec<Dim>::Zero();
+  if (spec.gravity > 0.0) return Vec<Dim>(-gravity_of<Dim>(spec) / spec.gravity);
+  up[1] = 1.0;
+  return up;
 }
 
 }  // namespace
@@ -80,46 +146,61 @@ ModelParameters phase_model(const CaseSpec& spec, std::size_t phase_index, doubl
   return model;
 }
 
-BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase) {
-  return BodyForce<2>(spec.gravity_vector, {phase.span, phase.normal});
+template <int Dim>
+BodyForce<Dim> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase) {
+  if constexpr (Dim == 2) {
+    return BodyForce<2>(spec.gravity_vector, {phase.span, phase.normal});
+  } else {
+    // A gust without a chordwise component has none.
+    std::shared_ptr<const Signal> chord = phase.chord;
+    if (!chord) chord = std::make_shared<ZeroSignal>();
+    return BodyForce<3>(gravity_of<3>(spec), {phase.span, phase.normal, chord});
+  }
 }
+template BodyForce<2> phase_body_force<2>(const CaseSpec&, const PhaseSpec&);
+template BodyForce<3> phase_body_force<3>(const CaseSpec&, const PhaseSpec&);
 
-TankRun::TankRun(const CaseSpec& spec)
+template <int Dim>
+BasicTankRun<Dim>::BasicTankRun(const CaseSpec& spec)
     : spec_(spec),
-      segments_(skin_segments(spec.geometry)),
-      scene_(describe_scene(spec)),
-      integrator_(phase_model(spec, 0, 0.0), spec.time, make_guard(spec), periodic_box(spec)) {
+      segments_(measured_segments(tank_geometry<Dim>(spec), spec)),
+      scene_(scene_of<Dim>(spec)),
+      integrator_(phase_model(spec, 0, 0.0), spec.time, make_guard<Dim>(spec),
+                  periodic_box<Dim>(spec)) {
   if (spec_.model.wall_model == WallModel::adami) {
     // Enough layers that a fluid particle at the wall sees a full kernel support.
-    place_boundary_particles(spec_.geometry, spec_.model.dx,
+    place_boundary_particles(geometry(), spec_.model.dx,
                              spec_.model.support() + 0.5 * spec_.model.dx, spec_.model.rho0,
                              state_.boundary, segments_);
-    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_,
+    place_walls(geometry(), spec_.wall_spacing, state_.walls, segments_,
                 /*include_outline=*/false);
   } else {
-    place_walls(spec_.geometry, spec_.wall_spacing, state_.walls, segments_);
+    place_walls(geometry(), spec_.wall_spacing, state_.walls, segments_);
     if (spec_.model.no_slip) {
       // No-slip behind Lennard-Jones lines: dummy layers for the viscous term only. The skins
       // are measured on the LJ lines, so the layers get no segment and add no skin length.
-      std::vector<SkinSegment> unused = skin_segments(spec_.geometry);
-      place_boundary_particles(spec_.geometry, spec_.model.dx,
+      std::vector<SkinSegment> unused = measured_segments(geometry(), spec_);
+      place_boundary_particles(geometry(), spec_.model.dx,
                                spec_.model.support() + 0.5 * spec_.model.dx, spec_.model.rho0,
                                state_.boundary, unused);
       std::fill(state_.boundary.segment.begin(), state_.boundary.segment.end(), -1);
     }
   }
-  const Point2 up =
-      spec_.gravity > 0.0 ? Point2(-spec_.gravity_vector / spec_.gravity) : Point2(0.0, 1.0);
-  place_fluid(spec_.geometry, spec_.fill, up, spec_.gravity, integrator_.eos(), state_.fluid);
-  if (spec_.fill.taylor_green)
-    set_taylor_green(*spec_.fill.taylor_green, integrator_.eos(), state_.fluid);
+  place_fluid(geometry(), spec_.fill, up_of<Dim>(spec_), spec_.gravity, integrator_.eos(),
+              state_.fluid);
+  if constexpr (Dim == 2) {
+    if (spec_.fill.taylor_green)
+      set_taylor_green(*spec_.fill.taylor_green, integrator_.eos(), state_.fluid);
+  }
   state_.sound_speed = integrator_.eos().c0;
 }
 
-void TankRun::use_phase_sound_speed() {
+template <int Dim>
+void BasicTankRun<Dim>::use_phase_sound_speed() {
   const ModelParameters model = phase_model(spec_, phase_index_, state_.time);
   if (integrator_.eos().c0 != model.c0)
-    integrator_ = Integrator<2>(model, spec_.time, make_guard(spec_), periodic_box(spec_));
+    integrator_ =
+        Integrator<Dim>(model, spec_.time, make_guard<Dim>(spec_), periodic_box<Dim>(spec_));
   if (state_.sound_speed == model.c0) return;
   // Same pressures under the new equation of state: the densities move, the forces do not, so
   // the change of c0 launches no pressure wave. Tension is clamped at the new c0's pressure at
@@ -135,26 +216,31 @@ void TankRun::use_phase_sound_speed() {
   state_.sound_speed = model.c0;
 }
 
-void TankRun::prepare_integrator(const PhaseSpec& phase) {
+template <int Dim>
+void BasicTankRun<Dim>::prepare_integrator(const PhaseSpec& phase) {
   use_phase_sound_speed();
   integrator_.set_damping_time(phase.damping_time);
   integrator_.initialise(state_, body_force_);
 }
 
-FrameState TankRun::frame_state() const {
+template <int Dim>
+FrameState BasicTankRun<Dim>::frame_state() const {
   FrameState f;
   f.time = state_.time;
   f.phase = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
   f.step = state_.step;
   f.fluid = state_.fluid.view();
-  const CompartmentTally t = tally_compartments(spec_.geometry, state_.fluid);
-  const Point2 cog = t.total_mass > 0.0 ? Point2(t.total_moment / t.total_mass) : Point2::Zero();
-  f.centre_of_gravity = lift(cog);
+  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), state_.fluid);
+  const Vec<Dim> cog =
+      t.total_mass > 0.0 ? Vec<Dim>(t.total_moment / t.total_mass) : Vec<Dim>::Zero();
+  f.centre_of_gravity = Eigen::Vector3d::Zero();
+  f.centre_of_gravity.head<Dim>() = cog;
   f.compartment_mass = t.mass;
   return f;
 }
 
-void TankRun::notify_observers(bool force) {
+template <int Dim>
+void BasicTankRun<Dim>::notify_observers(bool force) {
   if (observers_.empty()) return;
   if (phase_index_ < spec_.phases.size() && !spec_.phases[phase_index_].record) return;
   bool any = force;
@@ -169,9 +255,10 @@ void TankRun::notify_observers(bool force) {
   }
 }
 
-void TankRun::begin_phase() {
+template <int Dim>
+void BasicTankRun<Dim>::begin_phase() {
   const PhaseSpec& phase = spec_.phases[phase_index_];
-  body_force_ = phase_body_force(spec_, phase);
+  body_force_ = phase_body_force<Dim>(spec_, phase);
   prepare_integrator(phase);
   for (auto& a : analyzers_) a->begin_phase(phase, state_);
   for (auto& o : observers_) o.trigger.restore(state_.time, 0);
@@ -184,14 +271,14 @@ void TankRun::begin_phase() {
   phase_started_ = true;
 }
 
-void TankRun::end_phase() {
+template <int Dim>
+void BasicTankRun<Dim>::end_phase() {
   for (auto& a : analyzers_) a->end_phase(state_);
   PhaseReport report;
   report.name = spec_.phases[phase_index_].name;
-  const CompartmentTally t = tally_compartments(spec_.geometry, state_.fluid);
+  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), state_.fluid);
   for (std::size_t c = 0; c < t.mass.size(); ++c)
-    report.fill_fractions.push_back(
-        compartment_fill(spec_.geometry, c, t.mass[c], spec_.model.rho0));
+    report.fill_fractions.push_back(compartment_fill(geometry(), c, t.mass[c], spec_.model.rho0));
   report.wall_seconds_at_end = elapsed_wall_seconds();
   report.steps_at_end = static_cast<long long>(steps_run_);
   reports_.push_back(report);
@@ -201,7 +288,8 @@ void TankRun::end_phase() {
   checkpoint_phase_end(report.name);
 }
 
-bool TankRun::checkpoint_to(const std::string& file_name) {
+template <int Dim>
+bool BasicTankRun<Dim>::checkpoint_to(const std::string& file_name) {
   if (checkpoint_plan_.directory.empty()) return false;
   const std::filesystem::path file = checkpoint_plan_.directory / file_name;
   try {
@@ -222,7 +310,8 @@ bool TankRun::checkpoint_to(const std::string& file_name) {
   return true;
 }
 
-void TankRun::checkpoint_phase_end(const std::string& finished_phase) {
+template <int Dim>
+void BasicTankRun<Dim>::checkpoint_phase_end(const std::string& finished_phase) {
   if (checkpoint_plan_.directory.empty()) return;
   // The named files first, checkpoint.h5 (the newest state, which a continue starts from) last:
   // a run killed between the writes then continues from before the phase end and writes the
@@ -232,8 +321,9 @@ void TankRun::checkpoint_phase_end(const std::string& finished_phase) {
   checkpoint_to("checkpoint.h5");
 }
 
-RunSnapshot TankRun::snapshot() const {
-  RunSnapshot s;
+template <int Dim>
+BasicRunSnapshot<Dim> BasicTankRun<Dim>::snapshot() const {
+  Snapshot s;
   s.resolved_case = spec_.resolved;
   s.state = state_;
   s.phase_index = phase_index_;
@@ -255,7 +345,8 @@ RunSnapshot TankRun::snapshot() const {
   return s;
 }
 
-double TankRun::elapsed_wall_seconds() const {
+template <int Dim>
+double BasicTankRun<Dim>::elapsed_wall_seconds() const {
   double seconds = wall_seconds_;
   if (run_started_) {
     seconds +=
@@ -264,7 +355,8 @@ double TankRun::elapsed_wall_seconds() const {
   return seconds;
 }
 
-void TankRun::restore(const RunSnapshot& s) {
+template <int Dim>
+void BasicTankRun<Dim>::restore(const Snapshot& s) {
   const auto problems =
       checkpoint_incompatibilities(s, spec_.resolved, state_.fluid.size(), state_.walls.size());
   if (!problems.empty()) {
@@ -273,7 +365,7 @@ void TankRun::restore(const RunSnapshot& s) {
     throw CheckpointError(what);
   }
   // The dummy boundary is static and rebuilt from the case; checkpoints do not carry it.
-  ParticleSet<2> boundary = std::move(state_.boundary);
+  ParticleSet<Dim> boundary = std::move(state_.boundary);
   state_ = s.state;
   state_.boundary = std::move(boundary);
   phase_index_ = s.phase_index;
@@ -310,7 +402,7 @@ void TankRun::restore(const RunSnapshot& s) {
   // evaluation is replaced by the rates carried in the checkpoint, which the uninterrupted run
   // would use for its next half kick.
   const PhaseSpec& phase = spec_.phases[phase_index_];
-  body_force_ = phase_body_force(spec_, phase);
+  body_force_ = phase_body_force<Dim>(spec_, phase);
   const double c0_now = phase_model(spec_, phase_index_, state_.time).c0;
   if (state_.sound_speed != c0_now) {
     throw CheckpointError(
@@ -318,7 +410,7 @@ void TankRun::restore(const RunSnapshot& s) {
         " m/s, this phase has c0 = " + std::to_string(c0_now) +
         " m/s at t = " + std::to_string(state_.time) + " s");
   }
-  SimulationState<2> carried = state_;
+  SimulationState<Dim> carried = state_;
   prepare_integrator(phase);
   if (state_.fluid.id != carried.fluid.id) {
     throw std::logic_error("restore: rebuilding the neighbour grid reordered the particles");
@@ -330,7 +422,8 @@ void TankRun::restore(const RunSnapshot& s) {
   }
 }
 
-bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
+template <int Dim>
+bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_steps) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   const std::uint64_t first_step = steps_run_;
@@ -428,7 +521,7 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
         // A change of c0 applies before anything sees the state, so that a checkpoint written
         // at its time already holds the new c0's densities.
         if (phase.sound_speed_at(state_.time) != state_.sound_speed) prepare_integrator(phase);
-        const Point2 b = body_force_.at(state_.time);
+        const Vec<Dim> b = body_force_.at(state_.time);
         for (auto& a : analyzers_) a->after_step(state_, b);
         notify_observers(false);
         if (checkpoint_plan_.every > 0.0 &&
@@ -463,7 +556,8 @@ bool TankRun::run(const ProgressCallback& progress, std::uint64_t max_steps) {
   return finished;
 }
 
-Json TankRun::summary() const {
+template <int Dim>
+Json BasicTankRun<Dim>::summary() const {
   Json s = Json::object();
   s["case"] = spec_.name;
   s["fluid_particles"] = state_.fluid.size();
@@ -493,7 +587,7 @@ Json TankRun::summary() const {
   for (const auto& r : reports_) {
     Json fill = Json::object();
     for (std::size_t c = 0; c < r.fill_fractions.size(); ++c)
-      fill[spec_.geometry.compartment_names[c]] = r.fill_fractions[c];
+      fill[geometry().compartment_names[c]] = r.fill_fractions[c];
     const std::size_t p = phases.size();
     Json phase = {{"name", r.name},
                   {"c0", spec_.phases[p].sound_speed},
@@ -534,7 +628,37 @@ std::string describe(const CheckpointRecord& record) {
   return record.file.string() + where;
 }
 
+namespace {
+// The 3-D wing box: the filled volume over dx^3; the faces' area over dx^2 times the layers
+// (Adami) or over the LJ spacing squared, and the rib plates' area (taken whole) over the LJ
+// spacing squared. Per particle a third more than 2-D's measured figures (3-vectors) until
+// the 3-D benchmark measures them.
+ResourceEstimate estimate_resources_3d(const CaseSpec& spec) {
+  const TankGeometry3& g = spec.geometry3;
+  const WingBoxSpec& box = g.box;
+  const double dx = spec.model.dx;
+  const double skins = 2.0 * g.volume() / (0.5 * (box.root_height + box.tip_height));
+  const double spars =
+      box.periodic_chord ? 0.0 : 2.0 * 0.5 * (box.root_height + box.tip_height) * box.span;
+  const double ends = box.root_height * box.root_chord + box.tip_height * box.tip_chord;
+  double ribs = 0.0;
+  for (std::size_t r = 1; r + 1 < g.stations.size(); ++r)
+    ribs += box.height_at(g.stations[r]) * box.chord_at(g.stations[r]);
+  const double outline = skins + spars + ends;
+  const bool adami = spec.model.wall_model == WallModel::adami;
+  const double s2 = spec.wall_spacing * spec.wall_spacing;
+  ResourceEstimate e;
+  e.fluid_particles = spec.fill.fraction.value_or(0.0) * g.volume() / (dx * dx * dx);
+  e.wall_particles =
+      (adami ? outline / (dx * dx) * std::ceil(spec.model.support() / dx) : outline / s2) +
+      ribs / s2;
+  e.bytes = 1700.0 * e.fluid_particles + 530.0 * e.wall_particles;
+  return e;
+}
+}  // namespace
+
 ResourceEstimate estimate_resources(const CaseSpec& spec) {
+  if (spec.dimension == 3) return estimate_resources_3d(spec);
   const TankGeometry& g = spec.geometry;
   const double dx = spec.model.dx;
   double filled_area = 0.0;
@@ -608,45 +732,54 @@ void check_resources(const CaseSpec& spec, double available_bytes) {
   }
 }
 
-void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory) {
+template <int Dim>
+void attach_case_analyzers(BasicTankRun<Dim>& run, const std::filesystem::path& directory) {
   const CaseSpec& spec = run.spec();
   const auto& out = spec.output;
+  const auto& geometry = run.geometry();
   if (out.pressures_every > 0.0) {
     double full_mass = 0.0;  // of the checked compartment
-    const auto& names = spec.geometry.compartment_names;
+    const auto& names = geometry.compartment_names;
     const auto checked = std::find(names.begin(), names.end(), out.analytic_compartment);
     if (checked != names.end()) {
-      full_mass =
-          lattice_full_masses(spec.geometry, spec.fill,
-                              spec.model.rho0)[static_cast<std::size_t>(checked - names.begin())];
+      full_mass = lattice_full_masses(
+          geometry, spec.fill, spec.model.rho0)[static_cast<std::size_t>(checked - names.begin())];
     }
-    run.add_analyzer(std::make_unique<SkinPressureSampler>(
-        spec.geometry, run.segments(), out.pressures_every, directory, out.analytic_compartment,
+    run.add_analyzer(std::make_unique<SkinPressureSampler<Dim>>(
+        geometry, run.segments(), out.pressures_every, directory, out.analytic_compartment,
         spec.model.rho0, full_mass));
   }
   if (out.cog_every > 0.0) {
-    run.add_analyzer(std::make_unique<CentreOfGravitySampler>(spec.geometry, spec.model.rho0,
-                                                              out.cog_every, directory));
-  }
-  if (out.front_every > 0.0) {
-    run.add_analyzer(
-        std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
+    run.add_analyzer(std::make_unique<CentreOfGravitySampler<Dim>>(geometry, spec.model.rho0,
+                                                                   out.cog_every, directory));
   }
   if (out.energy_every > 0.0) {
     run.add_analyzer(
-        std::make_unique<EnergyTracker>(spec.gravity_vector, out.energy_every, directory));
+        std::make_unique<EnergyTracker<Dim>>(gravity_of<Dim>(spec), out.energy_every, directory));
   }
   if (out.extremes_every > 0.0) {
-    run.add_analyzer(std::make_unique<ExtremesTracker>(out.extremes_every, directory));
+    run.add_analyzer(std::make_unique<ExtremesTracker<Dim>>(out.extremes_every, directory));
   }
-  if (!out.probes.empty()) {
-    run.add_analyzer(std::make_unique<PressureProbes>(spec.geometry, spec.model, periodic_box(spec),
-                                                      out.probes, out.probes_every, directory));
-  }
-  if (out.profile_bins > 0) {
-    run.add_analyzer(std::make_unique<PressureProfile>(spec.geometry, spec.model.rho0, spec.gravity,
-                                                       spec.model.h, out.profile_bins, directory));
+  // 2-D only so far (a 3-D case refuses these keys at parse).
+  if constexpr (Dim == 2) {
+    if (out.front_every > 0.0) {
+      run.add_analyzer(
+          std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
+    }
+    if (!out.probes.empty()) {
+      run.add_analyzer(std::make_unique<PressureProbes>(
+          spec.geometry, spec.model, periodic_box(spec), out.probes, out.probes_every, directory));
+    }
+    if (out.profile_bins > 0) {
+      run.add_analyzer(std::make_unique<PressureProfile>(
+          spec.geometry, spec.model.rho0, spec.gravity, spec.model.h, out.profile_bins, directory));
+    }
   }
 }
+
+template void attach_case_analyzers<2>(BasicTankRun<2>&, const std::filesystem::path&);
+template void attach_case_analyzers<3>(BasicTankRun<3>&, const std::filesystem::path&);
+template class BasicTankRun<2>;
+template class BasicTankRun<3>;
 
 }  // namespace sloshsph

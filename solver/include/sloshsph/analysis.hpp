@@ -19,17 +19,19 @@
 #include "sloshsph/output_file.hpp"
 #include "sloshsph/periodic.hpp"
 #include "sloshsph/scene.hpp"
+#include "sloshsph/scene3d.hpp"
 #include "sloshsph/state.hpp"
 
 namespace sloshsph {
 
-class Analyzer {
+template <int Dim>
+class BasicAnalyzer {
  public:
-  virtual ~Analyzer() = default;
-  virtual void begin_phase(const PhaseSpec& /*phase*/, const SimulationState<2>& /*state*/) {}
+  virtual ~BasicAnalyzer() = default;
+  virtual void begin_phase(const PhaseSpec& /*phase*/, const SimulationState<Dim>& /*state*/) {}
   // body_force: the body force per unit mass at state.time.
-  virtual void after_step(const SimulationState<2>& state, const Point2& body_force) = 0;
-  virtual void end_phase(const SimulationState<2>& /*state*/) {}
+  virtual void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) = 0;
+  virtual void end_phase(const SimulationState<Dim>& /*state*/) {}
   virtual void summarise(Json& /*summary*/) const {}
 
   // Checkpointing. An analyzer with a key has its save_state() stored in checkpoints;
@@ -39,6 +41,7 @@ class Analyzer {
   virtual Json save_state() const { return Json::object(); }
   virtual void restore_state(const Json& /*saved*/) {}
 };
+using Analyzer = BasicAnalyzer<2>;
 
 // A CSV history that a restarted run continues. It is created (with its header) when the first
 // phase begins, or by resume(), which cuts the file back to the length it had at the checkpoint
@@ -113,22 +116,29 @@ class PeriodicHistory {
 };
 
 // Fluid mass, and mass-weighted position sums, per compartment by current position.
-struct CompartmentTally {
+template <int Dim>
+struct BasicCompartmentTally {
   std::vector<double> mass;
-  std::vector<Point2> moment;  // sum of m x
+  std::vector<Vec<Dim>> moment;  // sum of m x
   double total_mass = 0.0;
-  Point2 total_moment = Point2::Zero();
+  Vec<Dim> total_moment = Vec<Dim>::Zero();
 };
-CompartmentTally tally_compartments(const TankGeometry& geometry, const ParticleSet<2>& fluid);
+using CompartmentTally = BasicCompartmentTally<2>;
+template <int Dim>
+BasicCompartmentTally<Dim> tally_compartments(const TankGeometryOf<Dim>& geometry,
+                                              const ParticleSet<Dim>& fluid);
 
 // Fill fraction of compartment c holding fluid mass `mass`: its volume at rest (mass / rho0,
-// as masses are rho0 dx^2) over the compartment's area.
+// as masses are rho0 dx^Dim) over the compartment's area (2-D) or volume (3-D).
 double compartment_fill(const TankGeometry& geometry, std::size_t c, double mass, double rho0);
+double compartment_fill(const TankGeometry3& geometry, std::size_t c, double mass, double rho0);
 
 // Fluid mass in each compartment when the fill lattice fills the whole tank: what "full" can
 // mean at this dx (sloped skins and ribs cut lattice cells: a full wing-tank compartment reads
 // a fill of 0.983 at dx = 20 mm, 0.991 at 5 mm).
 std::vector<double> lattice_full_masses(const TankGeometry& geometry, const FillSpec& fill,
+                                        double rho0);
+std::vector<double> lattice_full_masses(const TankGeometry3& geometry, const FillSpec& fill,
                                         double rho0);
 
 // A compartment counts as full for the analytic check m_c a_n / w (which assumes the fluid
@@ -136,18 +146,20 @@ std::vector<double> lattice_full_masses(const TankGeometry& geometry, const Fill
 // lattice-full mass.
 inline constexpr double full_compartment_share = 0.99;
 
-// Time-averaged wall-normal force per unit length on each compartment's upper and lower skin,
+// Time-averaged wall-normal force per unit length (2-D) or area (3-D) on each compartment's
+// upper and lower skin (and, in 3-D when asked, its spars),
 // written to pressures.csv; optionally the full-compartment analytic check to analytic_check.csv,
 // with the compartment's fill at each sample: the check means something only while it is full
 // (the summary flags it, compartment_full, from the smallest fill over the recorded samples).
-class SkinPressureSampler final : public Analyzer {
+template <int Dim>
+class SkinPressureSampler final : public BasicAnalyzer<Dim> {
  public:
-  SkinPressureSampler(const TankGeometry& geometry, std::vector<SkinSegment> segments, double every,
-                      const std::filesystem::path& directory,
+  SkinPressureSampler(const TankGeometryOf<Dim>& geometry, std::vector<SkinSegment> segments,
+                      double every, const std::filesystem::path& directory,
                       const std::string& analytic_compartment, double rho0,
                       double full_mass);  // the checked compartment's lattice_full_masses
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   void summarise(Json& summary) const override;
   double analytic_relative_l2() const;
   std::string checkpoint_key() const override { return "pressures"; }
@@ -155,9 +167,9 @@ class SkinPressureSampler final : public Analyzer {
   void restore_state(const Json& saved) override;
 
  private:
-  void write_row(const SimulationState<2>& state);
+  void write_row(const SimulationState<Dim>& state);
 
-  const TankGeometry& geometry_;
+  const TankGeometryOf<Dim>& geometry_;
   std::vector<SkinSegment> segments_;
   double every_;
   CsvHistory csv_;
@@ -180,18 +192,19 @@ class SkinPressureSampler final : public Analyzer {
 
 // Centre of gravity of all fluid and of each compartment's fluid (cog.csv), and each
 // compartment's fluid mass and fill fraction (compartments.csv).
-class CentreOfGravitySampler final : public Analyzer {
+template <int Dim>
+class CentreOfGravitySampler final : public BasicAnalyzer<Dim> {
  public:
-  CentreOfGravitySampler(const TankGeometry& geometry, double rho0, double every,
+  CentreOfGravitySampler(const TankGeometryOf<Dim>& geometry, double rho0, double every,
                          const std::filesystem::path& directory);
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   std::string checkpoint_key() const override { return "cog"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
 
  private:
-  const TankGeometry& geometry_;
+  const TankGeometryOf<Dim>& geometry_;
   double rho0_;
   PeriodicHistory cog_csv_;
   CsvHistory compartments_csv_;  // sampled with cog.csv
@@ -214,18 +227,19 @@ class SurgeFrontTracker final : public Analyzer {
 };
 
 // Kinetic and potential energy of the fluid in the tank frame (energy.csv).
-class EnergyTracker final : public Analyzer {
+template <int Dim>
+class EnergyTracker final : public BasicAnalyzer<Dim> {
  public:
-  EnergyTracker(const Point2& gravity, double every, const std::filesystem::path& directory);
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  EnergyTracker(const Vec<Dim>& gravity, double every, const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "energy"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
 
  private:
-  Point2 gravity_;
+  Vec<Dim> gravity_;
   PeriodicHistory csv_;
   std::string phase_;
   double max_kinetic_ = 0.0, last_kinetic_ = 0.0;
@@ -237,21 +251,24 @@ class EnergyTracker final : public Analyzer {
 // smallest dt, over each sampling window of every phase (extremes.csv), and per phase with
 // their times in the summary: what a phase's sound_speed should be chosen from (keep the
 // speed under 0.1 c0) and where the slams are.
-class ExtremesTracker final : public Analyzer {
+struct ExtremePeak {
+  double speed = 0.0, speed_time = 0.0, compression = 0.0, compression_time = 0.0;
+  double sound_speed = 0.0;  // the c0 in force at the time of the largest speed
+  double from = 0.0;         // phase time it was tracked from (> 0: added on a restart)
+};
+
+template <int Dim>
+class ExtremesTracker final : public BasicAnalyzer<Dim> {
  public:
   ExtremesTracker(double every, const std::filesystem::path& directory);
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "extremes"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
 
-  struct Peak {
-    double speed = 0.0, speed_time = 0.0, compression = 0.0, compression_time = 0.0;
-    double sound_speed = 0.0;  // the c0 in force at the time of the largest speed
-    double from = 0.0;         // phase time it was tracked from (> 0: added on a restart)
-  };
+  using Peak = ExtremePeak;
 
  private:
   double every_;
@@ -314,7 +331,8 @@ class PressureProbes final : public Analyzer {
 struct Energy {
   double kinetic = 0.0, potential = 0.0;
 };
-Energy fluid_energy(const ParticleSet<2>& fluid, const Point2& gravity);
+template <int Dim>
+Energy fluid_energy(const ParticleSet<Dim>& fluid, const Vec<Dim>& gravity);
 
 // Front position: largest x among fluid particles that have a fluid neighbour within 2 dx
 // (an isolated droplet ahead of the surge does not count).

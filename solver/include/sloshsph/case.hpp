@@ -12,6 +12,7 @@
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/config.hpp"
 #include "sloshsph/geometry.hpp"
+#include "sloshsph/geometry3d.hpp"
 #include "sloshsph/integrator.hpp"
 #include "sloshsph/model.hpp"
 #include "sloshsph/periodic.hpp"
@@ -25,6 +26,8 @@ struct PhaseSpec {
   // Tank acceleration along the span (x, positive outboard) and normal (y, positive up) axes.
   std::shared_ptr<const Signal> span;
   std::shared_ptr<const Signal> normal;
+  // Chordwise (z, 3-D only; positive aft): null when the case gives none.
+  std::shared_ptr<const Signal> chord;
   double peak_acceleration = 0.0;  // largest |tank acceleration| the signals reach (m/s^2)
   bool record = true;              // whether analyzers write this phase's histories
   double damping_time = 0.0;       // settling aid: velocity decay time constant (0: none)
@@ -120,8 +123,12 @@ struct ValidationSpec {
 struct CaseSpec {
   std::string name;
   std::string description;
+  int dimension = 2;
   std::string geometry_type;
-  TankGeometry geometry;
+  TankGeometry geometry;    // dimension 2
+  TankGeometry3 geometry3;  // dimension 3 (geometry.type "wing_box")
+  // 3-D: the front and rear spars' pressures are written too (pressures.csv), when asked.
+  bool spar_pressures = false;
   FillSpec fill;
   double gravity = 9.81;
   double dihedral_deg = 0.0;
@@ -139,6 +146,44 @@ struct CaseSpec {
   ValidationSpec validation;
   Json resolved;  // the case as run: defaults and derived values filled in
 };
+
+// The tank geometry of a case of dimension Dim.
+template <int Dim>
+struct TankTraits;
+template <>
+struct TankTraits<2> {
+  using Geometry = TankGeometry;
+};
+template <>
+struct TankTraits<3> {
+  using Geometry = TankGeometry3;
+};
+template <int Dim>
+using TankGeometryOf = typename TankTraits<Dim>::Geometry;
+
+template <int Dim>
+const TankGeometryOf<Dim>& tank_geometry(const CaseSpec& spec) {
+  if constexpr (Dim == 2) {
+    return spec.geometry;
+  } else {
+    return spec.geometry3;
+  }
+}
+
+// The case's compartment names, whatever its dimension.
+inline const std::vector<std::string>& compartment_names(const CaseSpec& spec) {
+  return spec.dimension == 3 ? spec.geometry3.compartment_names : spec.geometry.compartment_names;
+}
+
+// Gravity in the tank frame: the 2-D vector, in the x-y plane in 3-D (the dihedral tilts it
+// about the chord axis).
+template <int Dim>
+Vec<Dim> gravity_of(const CaseSpec& spec) {
+  Vec<Dim> g = Vec<Dim>::Zero();
+  g[0] = spec.gravity_vector.x();
+  g[1] = spec.gravity_vector.y();
+  return g;
+}
 
 // A tank-acceleration table as read from its CSV (times increasing, values finite).
 struct AccelerationTable {
@@ -159,8 +204,14 @@ using OutputSectionHook = std::function<void(ConfigNode& output)>;
 // the same case files serve them. The command line's run and sweep validate them instead.
 OutputSectionHook pass_over_in_situ_output();
 
-// The case's periodic axes: x for a channel, x and y for a periodic box, none otherwise.
-PeriodicBox<2> periodic_box(const CaseSpec& spec);
+// The case's periodic axes: x for a channel, x and y for a periodic box, z for a wing box
+// periodic along its chord, none otherwise.
+template <int Dim = 2>
+PeriodicBox<Dim> periodic_box(const CaseSpec& spec);
+template <>
+PeriodicBox<2> periodic_box<2>(const CaseSpec& spec);
+template <>
+PeriodicBox<3> periodic_box<3>(const CaseSpec& spec);
 
 // Validates and resolves; throws ConfigError naming the JSON path of the first problem.
 // case_dir resolves relative file names (acceleration tables).

@@ -37,10 +37,13 @@ struct TriggerState {
 };
 
 // What a checkpoint holds besides the case, which the restarted run rebuilds from its own file.
-struct RunSnapshot {
+// The dimension is the resolved case's "dimension" (2 when absent); positions and vectors are
+// stored with Dim components.
+template <int Dim>
+struct BasicRunSnapshot {
   int format_version = kCheckpointFormatVersion;
   Json resolved_case;  // the case the checkpointed run was resolved from
-  SimulationState<2> state;
+  SimulationState<Dim> state;
   std::size_t phase_index = 0;       // phase in progress (or next to begin)
   bool phase_started = false;        // false: phase_index has not begun (checkpoint at a phase end)
   std::string phase_name;            // informative; "end" after the last phase
@@ -51,19 +54,27 @@ struct RunSnapshot {
   double wall_seconds = 0.0;          // wall time spent so far
   std::uint64_t steps_run = 0;
 };
+using RunSnapshot = BasicRunSnapshot<2>;
 
 // Writes to a temporary file beside `file`, syncs it and renames it over `file`, so that a
 // crash during the write leaves any earlier checkpoint of that name intact.
-void write_checkpoint(const std::filesystem::path& file, const RunSnapshot& snapshot);
+template <int Dim>
+void write_checkpoint(const std::filesystem::path& file, const BasicRunSnapshot<Dim>& snapshot);
 
-// Throws CheckpointError naming the file and what is wrong with it.
-RunSnapshot read_checkpoint(const std::filesystem::path& file);
+// Throws CheckpointError naming the file and what is wrong with it (a checkpoint of another
+// dimension included).
+template <int Dim = 2>
+BasicRunSnapshot<Dim> read_checkpoint(const std::filesystem::path& file);
+
+// The dimension of the case a checkpoint was written by (its resolved case's "dimension").
+int checkpoint_dimension(const std::filesystem::path& file);
 
 // What differs between the checkpointed case and the case about to continue from it, one line
 // per difference ("/fill/fraction: checkpoint 0.3, case 0.4"); empty when compatible. Tank
 // motion of phases not yet begun may differ (several gusts from one settled fill); geometry,
 // resolution, fill, fluid, gravity, walls, particle counts and finished phases' names may not.
-std::vector<std::string> checkpoint_incompatibilities(const RunSnapshot& snapshot,
+template <int Dim>
+std::vector<std::string> checkpoint_incompatibilities(const BasicRunSnapshot<Dim>& snapshot,
                                                       const Json& resolved_case,
                                                       std::size_t fluid_particles,
                                                       std::size_t wall_particles);

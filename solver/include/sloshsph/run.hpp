@@ -53,18 +53,22 @@ struct CheckpointRecord {
 // "FILE (step N, PHASE t = T s)": what warnings and errors name as the place to continue from.
 std::string describe(const CheckpointRecord& record);
 
-class TankRun {
+// One template for both dimensions: the 2-D section (TankRun) and the 3-D wing box (TankRun3).
+template <int Dim>
+class BasicTankRun {
  public:
-  explicit TankRun(const CaseSpec& spec);
+  using Snapshot = BasicRunSnapshot<Dim>;
+  explicit BasicTankRun(const CaseSpec& spec);
 
   const CaseSpec& spec() const { return spec_; }
-  SimulationState<2>& state() { return state_; }
-  const SimulationState<2>& state() const { return state_; }
+  const TankGeometryOf<Dim>& geometry() const { return tank_geometry<Dim>(spec_); }
+  SimulationState<Dim>& state() { return state_; }
+  const SimulationState<Dim>& state() const { return state_; }
   const SceneInfo& scene() const { return scene_; }
   const std::vector<SkinSegment>& segments() const { return segments_; }
   std::size_t current_phase() const { return phase_index_; }
 
-  void add_analyzer(std::unique_ptr<Analyzer> analyzer) {
+  void add_analyzer(std::unique_ptr<BasicAnalyzer<Dim>> analyzer) {
     analyzers_.push_back(std::move(analyzer));
   }
   void add_observer(ScheduledObserver observer) { observers_.push_back(std::move(observer)); }
@@ -76,14 +80,14 @@ class TankRun {
 
   void set_checkpoint_plan(CheckpointPlan plan) { checkpoint_plan_ = std::move(plan); }
   // Everything needed to continue this run, as write_checkpoint() stores it.
-  RunSnapshot snapshot() const;
+  Snapshot snapshot() const;
   void save_checkpoint(const std::filesystem::path& file) const {
     write_checkpoint(file, snapshot());
   }
   // Continues from a checkpoint instead of the initial fill. Attach analyzers and observers
   // first: their saved state is applied to those attached now. Throws CheckpointError listing
   // every way in which the checkpoint's case is incompatible with this one.
-  void restore(const RunSnapshot& snapshot);
+  void restore(const Snapshot& snapshot);
   // The checkpoint file last written by run() (empty if none yet), and where it stands.
   const std::filesystem::path& last_checkpoint() const { return last_checkpoint_.file; }
   const CheckpointRecord& last_checkpoint_record() const { return last_checkpoint_; }
@@ -93,7 +97,7 @@ class TankRun {
   // steps, wall time, particle-steps per second, compression, per-phase reports, analyzers.
   Json summary() const;
   const std::vector<PhaseReport>& phase_reports() const { return reports_; }
-  const Integrator<2>& integrator() const { return integrator_; }
+  const Integrator<Dim>& integrator() const { return integrator_; }
   std::size_t fill_particles() const { return state_.fluid.size(); }
 
  private:
@@ -113,14 +117,14 @@ class TankRun {
   double elapsed_wall_seconds() const;
 
   CaseSpec spec_;
-  SimulationState<2> state_;
+  SimulationState<Dim> state_;
   std::vector<SkinSegment> segments_;
   SceneInfo scene_;
-  Integrator<2> integrator_;
-  BodyForce<2> body_force_;
+  Integrator<Dim> integrator_;
+  BodyForce<Dim> body_force_;
   std::size_t phase_index_ = 0;
   bool phase_started_ = false;
-  std::vector<std::unique_ptr<Analyzer>> analyzers_;
+  std::vector<std::unique_ptr<BasicAnalyzer<Dim>>> analyzers_;
   std::vector<ScheduledObserver> observers_;
   std::vector<PhaseReport> reports_;
   const std::atomic<bool>* stop_flag_ = nullptr;
@@ -133,14 +137,20 @@ class TankRun {
   std::uint64_t checkpoint_failures_ = 0;
   std::optional<std::chrono::steady_clock::time_point> run_started_;  // set while run() runs
 };
+using TankRun = BasicTankRun<2>;
+using TankRun3 = BasicTankRun<3>;
+extern template class BasicTankRun<2>;
+extern template class BasicTankRun<3>;
 
 // Observers' checkpointed states share the analyzers' map, under this prefix and their key.
 inline constexpr const char* observer_state_prefix = "observer:";
 
 // The analyzers the case's "output" section asks for, writing into directory.
-void attach_case_analyzers(TankRun& run, const std::filesystem::path& directory);
+template <int Dim>
+void attach_case_analyzers(BasicTankRun<Dim>& run, const std::filesystem::path& directory);
 
-BodyForce<2> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase);
+template <int Dim = 2>
+BodyForce<Dim> phase_body_force(const CaseSpec& spec, const PhaseSpec& phase);
 
 // Particles and memory a case needs, from its geometry and spacing before anything is placed:
 // the filled area over dx^2, the walls' length over their spacing times their layers, and the
