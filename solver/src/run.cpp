@@ -1,5 +1,6 @@
 #include "sloshsph/run.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -72,6 +73,14 @@ SceneInfo describe_scene_3d(const CaseSpec& spec) {
   for (std::size_t k = 0; k < 4; ++k) s.wall_polylines.push_back({root[k], tip[k]});
   for (std::size_t r = 1; r + 1 < g.stations.size(); ++r)
     s.wall_polylines.push_back(section(g.stations[r]));
+  for (const BoxFace face : {BoxFace::lower_skin, BoxFace::upper_skin, BoxFace::front_spar,
+                             BoxFace::rear_spar, BoxFace::root, BoxFace::tip}) {
+    if (box.periodic_chord && (face == BoxFace::front_spar || face == BoxFace::rear_spar)) continue;
+    const auto corners = face_corners(box, face, 0.0, box.span);
+    s.wall_faces.push_back({corners.begin(), corners.end()});
+    s.wall_face_normals.push_back(
+        (corners[1] - corners[0]).cross(corners[3] - corners[0]).normalized());
+  }
   for (std::size_t c = 0; c < g.compartment_count(); ++c) {
     CompartmentInfo info;
     info.name = g.compartment_names[c];

@@ -23,6 +23,7 @@
 #include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -122,6 +123,11 @@ struct FrameRenderer::Impl {
   vtkNew<vtkPolyData> walls;
   vtkNew<vtkPolyDataMapper> walls_mapper;
   vtkNew<vtkActor> walls_actor;
+  // 3-D: the faces behind the fluid, seen from the camera, drawn translucent; those in front
+  // are cut away (only their edges, in `walls`, are drawn).
+  vtkNew<vtkPolyData> far_faces;
+  vtkNew<vtkPolyDataMapper> far_faces_mapper;
+  vtkNew<vtkActor> far_faces_actor;
 
   vtkNew<vtkPoints> gravity_point;
   vtkNew<vtkPolyData> gravity;
@@ -141,6 +147,17 @@ struct FrameRenderer::Impl {
   Box framed = empty_box();
   double pixels_per_metre = 1.0;
 
+  bool three_d() const { return scene.dim == 3; }
+  // 3-D: the unit vector from the focal point to the camera (oblique: from aft of the rear
+  // spar, above, a little from the root, so that the span runs left to right as in 2-D), and
+  // the screen axes it gives with y up.
+  Eigen::Vector3d eye_direction = Eigen::Vector3d(-0.25, 0.8, 1.0).normalized();
+  Eigen::Vector3d screen_right() const {
+    return Eigen::Vector3d::UnitY().cross(eye_direction).normalized();
+  }
+  Eigen::Vector3d screen_up() const { return eye_direction.cross(screen_right()).normalized(); }
+  double scene_depth = 1.0;  // the tank's diagonal: how far the camera and markers stand off
+
   Impl(OffscreenContext& c, FrameStyle s) : context(c), style(std::move(s)) {}
 
   int side_strip_pixels() const { return std::max(64, style.height / 4); }
@@ -152,6 +169,7 @@ struct FrameRenderer::Impl {
   void update_fluid(const ParticleView& view);
   void update_region(const FrameState& state);
   void frame_camera();
+  void frame_camera_3d();
 };
 
 void FrameRenderer::Impl::build_pipeline() {
@@ -191,8 +209,16 @@ void FrameRenderer::Impl::build_pipeline() {
   walls_actor->GetProperty()->LightingOff();
   walls_actor->GetProperty()->SetLineWidth(
       std::max(1.0f, static_cast<float>(style.height) / 240.f));
-  walls_actor->SetPosition(0.0, 0.0, 1.0);  // in front of the fluid
   scene_renderer->AddActor(walls_actor);
+
+  far_faces_mapper->SetInputData(far_faces);
+  far_faces_mapper->ScalarVisibilityOff();
+  far_faces_actor->SetMapper(far_faces_mapper);
+  far_faces_actor->GetProperty()->SetColor(0.55, 0.6, 0.65);
+  far_faces_actor->GetProperty()->SetOpacity(0.18);
+  far_faces_actor->GetProperty()->LightingOff();
+  far_faces_actor->SetVisibility(false);
+  scene_renderer->AddActor(far_faces_actor);
 
   gravity_point->SetNumberOfPoints(1);
   gravity_point->SetPoint(0, 0.0, 0.0, 0.0);
@@ -212,10 +238,8 @@ void FrameRenderer::Impl::build_pipeline() {
   }
   gravity_ring->GetProperty()->SetColor(0.0, 0.0, 0.0);
   gravity_ring->GetProperty()->SetPointSize(dot_pixels + std::max(3.0f, dot_pixels / 3.f));
-  gravity_ring->SetPosition(0.0, 0.0, 2.0);
   gravity_dot->GetProperty()->SetColor(1.0, 0.0, 0.0);
   gravity_dot->GetProperty()->SetPointSize(dot_pixels);
-  gravity_dot->SetPosition(0.0, 0.0, 3.0);
 
   vtkTextProperty* text = time_text->GetTextProperty();
   text->SetFontSize(font_pixels());
@@ -267,10 +291,37 @@ void FrameRenderer::Impl::build_walls() {
     if (polyline.size() < 2) continue;
     lines->InsertNextCell(static_cast<vtkIdType>(polyline.size()));
     for (const auto& p : polyline)
-      lines->InsertCellPoint(points->InsertNextPoint(p.x(), p.y(), 0.0));
+      lines->InsertCellPoint(points->InsertNextPoint(p.x(), p.y(), three_d() ? p.z() : 0.0));
   }
   walls->SetPoints(points);
   walls->SetLines(lines);
+
+  vtkNew<vtkPoints> face_points;
+  vtkNew<vtkCellArray> polygons;
+  for (std::size_t f = 0; f < scene.wall_faces.size(); ++f) {
+    // A face whose inward normal points at the camera lies behind the fluid.
+    if (f >= scene.wall_face_normals.size() || scene.wall_face_normals[f].dot(eye_direction) <= 0.0)
+      continue;
+    const auto& face = scene.wall_faces[f];
+    polygons->InsertNextCell(static_cast<vtkIdType>(face.size()));
+    for (const auto& p : face)
+      polygons->InsertCellPoint(face_points->InsertNextPoint(p.x(), p.y(), p.z()));
+  }
+  far_faces->SetPoints(face_points);
+  far_faces->SetPolys(polygons);
+  // 2-D draws the walls and markers in front of the fluid plane; 3-D keeps them where they are
+  // (the marker is moved toward the camera each frame instead).
+  const double front = three_d() ? 0.0 : 1.0;
+  walls_actor->SetPosition(0.0, 0.0, front);
+  gravity_ring->SetPosition(0.0, 0.0, 2.0 * front);
+  gravity_dot->SetPosition(0.0, 0.0, 3.0 * front);
+  far_faces_actor->SetVisibility(three_d() && polygons->GetNumberOfCells() > 0);
+  if (three_d()) {
+    const Eigen::Vector3d diagonal = scene.domain_upper - scene.domain_lower;
+    scene_depth = std::max(1e-6, diagonal.norm());
+    const Eigen::Vector3d nearer = 0.01 * scene_depth * eye_direction;  // the dot over its ring
+    gravity_dot->SetPosition(nearer.x(), nearer.y(), nearer.z());
+  }
 }
 
 void FrameRenderer::Impl::build_legend() {
@@ -381,6 +432,7 @@ void FrameRenderer::Impl::update_fluid(const ParticleView& view) {
 }
 
 void FrameRenderer::Impl::update_region(const FrameState& state) {
+  if (three_d()) return;  // 3-D frames the whole tank (frame_camera_3d)
   Box wanted = empty_box();
   switch (style.region_mode) {
     case FrameStyle::Region::fixed:
@@ -445,6 +497,45 @@ void FrameRenderer::Impl::frame_camera() {
   camera->SetClippingRange(1.0, 20.0);
 }
 
+void FrameRenderer::Impl::frame_camera_3d() {
+  // The projection of the tank's box onto the screen axes: parallel projection, so that the
+  // skins keep their proportions along the span; fill the width or the band below the text.
+  const Eigen::Vector3d right = screen_right(), up = screen_up();
+  const Eigen::Vector3d& low = scene.domain_lower;
+  const Eigen::Vector3d& high = scene.domain_upper;
+  double r_min = std::numeric_limits<double>::infinity(), r_max = -r_min;
+  double u_min = r_min, u_max = -r_min;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d p((corner & 1) ? high.x() : low.x(), (corner & 2) ? high.y() : low.y(),
+                            (corner & 4) ? high.z() : low.z());
+    r_min = std::min(r_min, right.dot(p)), r_max = std::max(r_max, right.dot(p));
+    u_min = std::min(u_min, up.dot(p)), u_max = std::max(u_max, up.dot(p));
+  }
+  const double scene_width_px = style.width - side_strip_pixels();
+  const double margin_x = 0.015 * scene_width_px;
+  const double top_band = 2.0 * font_pixels();
+  const double margin_bottom = 0.04 * style.height;
+  const double usable_w = std::max(1.0, scene_width_px - 2 * margin_x);
+  const double usable_h = std::max(1.0, style.height - top_band - margin_bottom);
+  const double w = r_max > r_min ? r_max - r_min : 1.0, h = u_max > u_min ? u_max - u_min : 1.0;
+  pixels_per_metre = std::min(usable_w / w, usable_h / h);
+  const double band_centre_px = margin_bottom + 0.5 * usable_h;
+  const double centre_r = 0.5 * (r_min + r_max);
+  const double centre_u =
+      0.5 * (u_min + u_max) + (0.5 * style.height - band_centre_px) / pixels_per_metre;
+  const Eigen::Vector3d middle = 0.5 * (low + high);
+  const Eigen::Vector3d focal =
+      middle + (centre_r - right.dot(middle)) * right + (centre_u - up.dot(middle)) * up;
+  const Eigen::Vector3d eye = focal + 2.0 * scene_depth * eye_direction;
+  vtkCamera* camera = scene_renderer->GetActiveCamera();
+  camera->SetFocalPoint(focal.x(), focal.y(), focal.z());
+  camera->SetPosition(eye.x(), eye.y(), eye.z());
+  camera->SetViewUp(up.x(), up.y(), up.z());
+  camera->SetParallelScale(0.5 * style.height / pixels_per_metre);
+  camera->SetClippingRange(0.5 * scene_depth, 3.5 * scene_depth);
+  framed = {r_min, u_min, r_max, u_max};
+}
+
 FrameRenderer::FrameRenderer(OffscreenContext& context, FrameStyle style)
     : impl_(std::make_unique<Impl>(context, std::move(style))) {
   if (impl_->style.palette.empty()) impl_->style.palette = compartment_palette();
@@ -465,7 +556,11 @@ void FrameRenderer::render(const FrameState& state) {
   Impl& m = *impl_;
   m.update_fluid(state.fluid);
   m.update_region(state);
-  m.frame_camera();
+  if (m.three_d()) {
+    m.frame_camera_3d();
+  } else {
+    m.frame_camera();
+  }
 
   double point_pixels = m.style.point_size;
   if (point_pixels <= 0.0) {
@@ -483,7 +578,13 @@ void FrameRenderer::render(const FrameState& state) {
   m.fluid_actor->GetProperty()->SetRenderPointsAsSpheres(point_pixels >= 3.0);
 
   const auto& g = state.centre_of_gravity;
-  m.gravity_point->SetPoint(0, g.x(), g.y(), 0.0);
+  if (m.three_d()) {
+    // Toward the camera along the line of sight: drawn over the fuel at its own place.
+    const Eigen::Vector3d marker = g + m.scene_depth * m.eye_direction;
+    m.gravity_point->SetPoint(0, marker.data());
+  } else {
+    m.gravity_point->SetPoint(0, g.x(), g.y(), 0.0);
+  }
   m.gravity_point->Modified();
 
   char label[96];

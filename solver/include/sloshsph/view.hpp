@@ -36,7 +36,11 @@ struct SceneInfo {
   int dim = 2;
   std::string case_name;
   std::vector<std::vector<Eigen::Vector3d>> wall_polylines;  // tank outline and ribs
-  std::vector<CompartmentInfo> compartments;                 // empty for scenes without them
+  // 3-D only: the tank's faces (planar polygons) and their inward normals, so that a renderer
+  // can draw the far ones and cut away those between the camera and the fluid.
+  std::vector<std::vector<Eigen::Vector3d>> wall_faces;
+  std::vector<Eigen::Vector3d> wall_face_normals;
+  std::vector<CompartmentInfo> compartments;  // empty for scenes without them
   Eigen::Vector3d domain_lower{0, 0, 0};
   Eigen::Vector3d domain_upper{0, 0, 0};
 };

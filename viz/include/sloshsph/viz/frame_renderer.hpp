@@ -43,6 +43,8 @@ class FrameRenderer {
   // Renders into the context; capture or write_png there afterwards.
   void render(const FrameState& state);
   // World box currently framed {xmin, ymin, xmax, ymax} (grows, never shrinks, in auto mode).
+  // A 3-D scene (SceneInfo::dim 3) is seen from an oblique camera that frames the whole tank:
+  // the box is then the tank's extent along the screen's right and up axes.
   std::array<double, 4> framed_region() const;
 
  private:
