@@ -19,6 +19,7 @@ add_executable(solver_tests
   test_taylor_green.cpp
   test_three_d.cpp
   test_wing_box.cpp
+  test_wing_box_run.cpp
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
 target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

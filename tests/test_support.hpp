@@ -43,20 +43,24 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
 // A run of 2 half steps straight into one folder, and the same split in another: half steps, a
 // checkpoint, 37 more steps (rows that the restart must not repeat), then restored from the
 // checkpoint and half more. Runs are scoped: their CSV streams flush when they close.
-struct StraightAndSplit {
+template <int Dim>
+struct BasicStraightAndSplit {
   std::filesystem::path straight_dir, split_dir;
-  SimulationState<2> straight, split;
+  SimulationState<Dim> straight, split;
   Json straight_summary, split_summary;
   std::uint64_t restored_step = 0;
 };
 
-inline StraightAndSplit run_straight_and_split(const CaseSpec& spec, std::uint64_t half,
-                                               const std::string& name) {
-  StraightAndSplit r;
+using StraightAndSplit = BasicStraightAndSplit<2>;
+
+template <int Dim = 2>
+BasicStraightAndSplit<Dim> run_straight_and_split(const CaseSpec& spec, std::uint64_t half,
+                                                  const std::string& name) {
+  BasicStraightAndSplit<Dim> r;
   r.straight_dir = scratch_dir(name + "_straight");
   r.split_dir = scratch_dir(name + "_split");
   {
-    TankRun run(spec);
+    BasicTankRun<Dim> run(spec);
     attach_case_analyzers(run, r.straight_dir);
     run.run({}, 2 * half);
     r.straight = run.state();
@@ -64,15 +68,15 @@ inline StraightAndSplit run_straight_and_split(const CaseSpec& spec, std::uint64
   }
   const std::filesystem::path file = r.split_dir / "checkpoint.h5";
   {
-    TankRun first(spec);
+    BasicTankRun<Dim> first(spec);
     attach_case_analyzers(first, r.split_dir);
     first.run({}, half);
     first.save_checkpoint(file);
     first.run({}, 37);
   }
-  TankRun second(spec);
+  BasicTankRun<Dim> second(spec);
   attach_case_analyzers(second, r.split_dir);
-  second.restore(read_checkpoint(file));
+  second.restore(read_checkpoint<Dim>(file));
   r.restored_step = second.state().step;
   second.run({}, half);
   r.split = second.state();
