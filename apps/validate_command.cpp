@@ -108,6 +108,10 @@ std::vector<fs::path> case_files(const fs::path& folder) {
   return files;
 }
 
+template <class Run, class Evaluate>
+void run_and_evaluate(const CaseSpec& spec, Run& run, const fs::path& directory, Row& row,
+                      const Evaluate& evaluate);
+
 Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, double dx, bool quick,
             const fs::path& directory) {
   Json d = document;
@@ -127,10 +131,26 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
   row.bound = spec.validation.bound;
   fs::create_directories(directory);
   write_file_atomically(directory / "resolved.json", spec.resolved.dump(2) + '\n');
-  TankRun run(spec);
+  if (spec.dimension == 3) {
+    TankRun3 run(spec);
+    run_and_evaluate(spec, run, directory, row,
+                     [&] { return evaluate_validation(spec.validation.metric, run, directory); });
+  } else {
+    TankRun run(spec);
+    const Point2 start = centroid(run.state().fluid);
+    run_and_evaluate(spec, run, directory, row, [&] {
+      return evaluate_validation(spec.validation.metric, start, run, directory);
+    });
+  }
+  return row;
+}
+
+// Runs a validation case's run to its end or its guard stop and fills in the row.
+template <class Run, class Evaluate>
+void run_and_evaluate(const CaseSpec& spec, Run& run, const fs::path& directory, Row& row,
+                      const Evaluate& evaluate) {
   attach_case_analyzers(run, directory);
   row.particles = run.state().fluid.size();
-  const Point2 start = centroid(run.state().fluid);
   row.status = "finished";
   try {
     run.run();
@@ -145,8 +165,7 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
   row.wall = summary["wall_seconds"].get<double>();
   row.max_compression = run.state().max_compression;
   row.min_dt = run.state().min_dt;
-  row.outcome = evaluate_validation(spec.validation.metric, start, run, directory);
-  return row;
+  row.outcome = evaluate();
 }
 
 // Observed order between successive resolutions, from the errors against the reference.

@@ -126,7 +126,7 @@ TEST(WingBoxRun, CaseKeysThatAreTwoDimensionalAreRefusedByName) {
     }
   };
   refused("fill.surface_slope=0.1", "/fill/surface_slope");
-  refused("output.profile.bins=10", "/output/profile");
+  refused("output.probes.every=0.1", "/output/probes");
   refused("geometry.type=\"wing_tank\"", "/geometry/type");
   refused("geometry.slot_fraction=0.2", "/geometry/slot_fraction");
   refused("output.front.every=0.1", "/output/front");

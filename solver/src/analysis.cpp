@@ -783,24 +783,25 @@ double tait_hydrostatic_pressure(double rho0, double sound_speed, double gravity
   return p0 * (std::pow(1.0 + 6.0 * rho0 * gravity * depth / (7.0 * p0), 7.0 / 6.0) - 1.0);
 }
 
-std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const ParticleSet<2>& fluid,
-                                         double rho0, double gravity, double h, int bins,
-                                         double sound_speed) {
+template <int Dim>
+std::vector<ProfileBin> pressure_profile(const TankGeometryOf<Dim>& geometry,
+                                         const ParticleSet<Dim>& fluid, double rho0, double gravity,
+                                         double h, int bins, double sound_speed) {
   double surface = -std::numeric_limits<double>::infinity(), bottom = -surface;
   for (const auto& p : fluid.position) {
     surface = std::max(surface, p.y());
     bottom = std::min(bottom, p.y());
   }
-  // Mean spacing of the top row is about the lattice's dx (masses are rho0 dx^2); the free
+  // Mean spacing of the top row is about the lattice's dx (masses are rho0 dx^Dim); the free
   // surface lies half of it above.
   std::vector<ProfileBin> out(static_cast<std::size_t>(bins));
   if (fluid.size() == 0) return out;
-  const double dx_estimate = std::sqrt(fluid.mass[0] / rho0);
+  const double dx_estimate = std::pow(fluid.mass[0] / rho0, 1.0 / Dim);
   surface += 0.5 * dx_estimate;
   const double low = bottom + 3.0 * h, high = surface - 3.0 * h;
   if (high <= low) return out;
   for (std::size_t i = 0; i < fluid.size(); ++i) {
-    const Point2& p = fluid.position[i];
+    const Vec<Dim>& p = fluid.position[i];
     if (p.y() < low || p.y() >= high || geometry.distance_to_walls(p) < 3.0 * h) continue;
     const auto b =
         static_cast<std::size_t>(std::clamp((p.y() - low) / (high - low) * bins, 0.0, bins - 1.0));
@@ -817,8 +818,15 @@ std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const Par
   return out;
 }
 
-PressureProfile::PressureProfile(const TankGeometry& geometry, double rho0, double gravity,
-                                 double h, int bins, const std::filesystem::path& directory)
+template std::vector<ProfileBin> pressure_profile<2>(const TankGeometry&, const ParticleSet<2>&,
+                                                     double, double, double, int, double);
+template std::vector<ProfileBin> pressure_profile<3>(const TankGeometry3&, const ParticleSet<3>&,
+                                                     double, double, double, int, double);
+
+template <int Dim>
+PressureProfile<Dim>::PressureProfile(const TankGeometryOf<Dim>& geometry, double rho0,
+                                      double gravity, double h, int bins,
+                                      const std::filesystem::path& directory)
     : geometry_(geometry),
       rho0_(rho0),
       gravity_(gravity),
@@ -826,9 +834,10 @@ PressureProfile::PressureProfile(const TankGeometry& geometry, double rho0, doub
       bins_(bins),
       file_(directory / "profile.csv") {}
 
-void PressureProfile::end_phase(const SimulationState<2>& state) {
+template <int Dim>
+void PressureProfile<Dim>::end_phase(const SimulationState<Dim>& state) {
   const auto bins =
-      pressure_profile(geometry_, state.fluid, rho0_, gravity_, h_, bins_, state.sound_speed);
+      pressure_profile<Dim>(geometry_, state.fluid, rho0_, gravity_, h_, bins_, state.sound_speed);
   std::ostringstream out;
   out.precision(9);
   out << "y,pressure,hydrostatic,particles\n";
@@ -842,10 +851,13 @@ void PressureProfile::end_phase(const SimulationState<2>& state) {
   write_file_atomically(file_, out.str());
 }
 
-void PressureProfile::summarise(Json& summary) const {
+template <int Dim>
+void PressureProfile<Dim>::summarise(Json& summary) const {
   summary["hydrostatic_profile_max_relative_deviation"] = worst_deviation_;
 }
 
+template class PressureProfile<2>;
+template class PressureProfile<3>;
 template class SkinPressureSampler<2>;
 template class SkinPressureSampler<3>;
 template class CentreOfGravitySampler<2>;

@@ -838,7 +838,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     }
     // Not yet written for 3-D: refused by name rather than silently left out.
     if (spec.dimension == 3) {
-      for (const char* key : {"front", "profile", "probes"}) {
+      for (const char* key : {"front", "probes"}) {
         if (output.has(key))
           throw ConfigError(output.path() + "/" + key,
                             "is not available in a 3-D case yet (dimension 3)");
@@ -866,6 +866,13 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
                  {"hydrostatic_profile", "full_compartment", "sloshing_period", "sloshing_damping",
                   "free_fall", "poiseuille", "taylor_green", "still_water", "stability",
                   "dam_break_experiment"});
+    if (spec.dimension == 3 && spec.validation.metric != "hydrostatic_profile" &&
+        spec.validation.metric != "full_compartment" && spec.validation.metric != "stability") {
+      throw ConfigError(v.path() + "/metric",
+                        "a 3-D case can be validated by hydrostatic_profile, full_compartment or "
+                        "stability (got \"" +
+                            spec.validation.metric + "\")");
+    }
     if (spec.validation.metric == "taylor_green") {
       // The decay is read from energy.csv, of the vortex the fill starts.
       if (!spec.fill.taylor_green) {

@@ -779,10 +779,10 @@ void attach_case_analyzers(BasicTankRun<Dim>& run, const std::filesystem::path& 
       run.add_analyzer(std::make_unique<PressureProbes>(
           spec.geometry, spec.model, periodic_box(spec), out.probes, out.probes_every, directory));
     }
-    if (out.profile_bins > 0) {
-      run.add_analyzer(std::make_unique<PressureProfile>(
-          spec.geometry, spec.model.rho0, spec.gravity, spec.model.h, out.profile_bins, directory));
-    }
+  }
+  if (out.profile_bins > 0) {
+    run.add_analyzer(std::make_unique<PressureProfile<Dim>>(
+        geometry, spec.model.rho0, spec.gravity, spec.model.h, out.profile_bins, directory));
   }
 }
 

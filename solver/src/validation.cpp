@@ -70,7 +70,8 @@ std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0
   return text;
 }
 
-double total_mass(const ParticleSet<2>& fluid) {
+template <int Dim>
+double total_mass(const ParticleSet<Dim>& fluid) {
   double m = 0.0;
   for (const double x : fluid.mass) m += x;
   return m;
@@ -300,11 +301,14 @@ TaylorGreenDecay taylor_green_decay(const std::vector<double>& t,
   return out;
 }
 
-std::size_t particles_outside(const TankGeometry& geometry, const ParticleSet<2>& fluid) {
+template <int Dim>
+std::size_t particles_outside(const TankGeometryOf<Dim>& geometry, const ParticleSet<Dim>& fluid) {
   std::size_t lost = 0;
   for (const auto& p : fluid.position) lost += geometry.inside(p) ? 0 : 1;
   return lost;
 }
+template std::size_t particles_outside<2>(const TankGeometry&, const ParticleSet<2>&);
+template std::size_t particles_outside<3>(const TankGeometry3&, const ParticleSet<3>&);
 
 Point2 centroid(const ParticleSet<2>& fluid) {
   Point2 moment = Point2::Zero();
@@ -351,18 +355,85 @@ ExperimentComparison compare_with_experiment(const ExperimentSpec& e, double rho
   return out;
 }
 
-ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
-                                      const TankRun& run, const std::filesystem::path& directory) {
-  const CaseSpec& spec = run.spec();
-  const auto& fluid = run.state().fluid;
-  const Json summary = run.summary();
+namespace {
+
+// What every metric reports besides its error: lost particles, energy.
+template <int Dim>
+ValidationOutcome outcome_basics(const BasicTankRun<Dim>& run, const Json& summary) {
   ValidationOutcome out;
-  out.particles_lost = particles_outside(spec.geometry, fluid);
+  out.particles_lost = particles_outside<Dim>(run.geometry(), run.state().fluid);
   if (summary.contains("energy")) {
     out.max_kinetic = summary["energy"]["max_kinetic_j"].get<double>();
     out.energy_change = summary["energy"]["total_change_j"].get<double>();
   }
   out.error = kNaN;
+  return out;
+}
+
+// hydrostatic_profile: the interior bins against the Tait fluid's exact hydrostatic pressure.
+template <int Dim>
+void profile_outcome(const BasicTankRun<Dim>& run, ValidationOutcome& out) {
+  const CaseSpec& spec = run.spec();
+  const auto bins = pressure_profile<Dim>(run.geometry(), run.state().fluid, spec.model.rho0,
+                                          spec.gravity, spec.model.h, 10, run.state().sound_speed);
+  double worst = 0.0;
+  int used = 0;
+  for (const auto& b : bins) {
+    if (b.count == 0) continue;
+    worst = std::max(worst, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
+    ++used;
+  }
+  out.error = used > 0 ? worst : kNaN;
+  out.detail = format(
+      "largest |P - P_Tait(H - y)| / P_Tait over %g interior bins (the compressible fluid's "
+      "exact hydrostatic pressure)",
+      used);
+}
+
+// full_compartment: the analytic check's error, only while the compartment is full.
+void full_compartment_outcome(const Json& summary, ValidationOutcome& out) {
+  const Json& check = summary.value("analytic_check", Json::object());
+  if (check.value("compartment_full", false)) {
+    out.error = check["relative_l2_error"].get<double>();
+    out.detail = "relative L2 error of (P_L - P_U) against m_c a_n / w (A in 3-D) over the gust";
+  } else if (check.contains("compartment_fill")) {
+    // The reference holds for a full compartment only: no error to judge.
+    out.detail = format("compartment not full (fill %.4f): m_c a_n / w does not apply",
+                        check["compartment_fill"].get<double>());
+  }
+}
+
+// The stress cases' figure: the largest compression.
+template <int Dim>
+void stability_outcome(const BasicTankRun<Dim>& run, ValidationOutcome& out) {
+  out.error = run.state().max_compression;
+  out.detail = "largest |rho / rho0 - 1|";
+}
+
+}  // namespace
+
+ValidationOutcome evaluate_validation(const std::string& metric, const TankRun3& run,
+                                      const std::filesystem::path& /*directory*/) {
+  const Json summary = run.summary();
+  ValidationOutcome out = outcome_basics(run, summary);
+  if (metric == "hydrostatic_profile") {
+    profile_outcome(run, out);
+  } else if (metric == "full_compartment") {
+    full_compartment_outcome(summary, out);
+  } else if (metric == "stability") {
+    stability_outcome(run, out);
+  } else {
+    out.detail = "metric " + metric + " is not available in 3-D";
+  }
+  return out;
+}
+
+ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
+                                      const TankRun& run, const std::filesystem::path& directory) {
+  const CaseSpec& spec = run.spec();
+  const auto& fluid = run.state().fluid;
+  const Json summary = run.summary();
+  ValidationOutcome out = outcome_basics(run, summary);
   const double rho0 = spec.model.rho0, g = spec.gravity;
   Point2 lower, upper;
   spec.geometry.bounds(lower, upper);
@@ -377,20 +448,7 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     return std::tuple{c0, still_depth, sloshing_period_reference(g, width, still_depth, c0)};
   };
   if (metric == "hydrostatic_profile" || metric == "still_water") {
-    const auto bins =
-        pressure_profile(spec.geometry, fluid, rho0, g, spec.model.h, 10, run.state().sound_speed);
-    double worst = 0.0;
-    int used = 0;
-    for (const auto& b : bins) {
-      if (b.count == 0) continue;
-      worst = std::max(worst, std::abs(b.pressure - b.hydrostatic) / b.hydrostatic);
-      ++used;
-    }
-    out.error = used > 0 ? worst : kNaN;
-    out.detail = format(
-        "largest |P - P_Tait(H - y)| / P_Tait over %g interior bins (the compressible fluid's "
-        "exact hydrostatic pressure)",
-        used);
+    profile_outcome(run, out);
     if (metric == "still_water") {
       // Bottom pressure from the last skin-pressure sample against rho g H.
       const auto columns = read_columns(directory / "pressures.csv", {"C01_L"});
@@ -404,15 +462,7 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
       }
     }
   } else if (metric == "full_compartment") {
-    const Json& check = summary.value("analytic_check", Json::object());
-    if (check.value("compartment_full", false)) {
-      out.error = check["relative_l2_error"].get<double>();
-      out.detail = "relative L2 error of (P_L - P_U) against m_c a_n / w over the gust";
-    } else if (check.contains("compartment_fill")) {
-      // The reference holds for a full compartment only: no error to judge.
-      out.detail = format("compartment not full (fill %.4f): m_c a_n / w does not apply",
-                          check["compartment_fill"].get<double>());
-    }
+    full_compartment_outcome(summary, out);
   } else if (metric == "sloshing_period") {
     const auto columns = read_columns(directory / "cog.csv", {"t", "x"});
     const double period = oscillation_period(columns[0], columns[1]);
@@ -541,8 +591,7 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
             amplitude * length / nu, decay.rms) +
         format(", fitted decay rate %.5g 1/s vs %.5g 1/s", decay.fitted_rate, rate);
   } else {
-    out.error = run.state().max_compression;
-    out.detail = "largest |rho / rho0 - 1|";
+    stability_outcome(run, out);
   }
   return out;
 }

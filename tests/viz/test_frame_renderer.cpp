@@ -156,9 +156,9 @@ Scene3d make_scene_3d() {
   for (int rib = 1; rib < 5; ++rib) scene.wall_polylines.push_back(section(rib));
   const Eigen::Vector3d l(length, 0, 0), hgt(0, height, 0), c(0, 0, chord);
   const Eigen::Vector3d o = Eigen::Vector3d::Zero();
-  scene.wall_faces = {{o, l, l + c, c},           {hgt, hgt + c, hgt + l + c, hgt + l},
-                      {o, hgt, hgt + l, l},       {c, c + l, c + l + hgt, c + hgt},
-                      {o, c, c + hgt, hgt},       {l, l + hgt, l + hgt + c, l + c}};
+  scene.wall_faces = {{o, l, l + c, c},     {hgt, hgt + c, hgt + l + c, hgt + l},
+                      {o, hgt, hgt + l, l}, {c, c + l, c + l + hgt, c + hgt},
+                      {o, c, c + hgt, hgt}, {l, l + hgt, l + hgt + c, l + c}};
   scene.wall_face_normals = {{0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}};
   for (int k = 0; k < 5; ++k) {
     CompartmentInfo info;
@@ -212,8 +212,8 @@ TEST(FrameRenderer, ThreeDimensionalSceneSeenFlatFailsTheComparison) {
   if (testing::updating_baselines()) GTEST_SKIP() << "updating baselines";
   Scene3d s = make_scene_3d();
   s.scene.dim = 2;  // the 2-D camera: looking along z, no faces
-  const auto difference =
-      compare_images(render_3d(s, small_style()), read_png(testing::baseline_dir() / "frame_3d.png"));
+  const auto difference = compare_images(render_3d(s, small_style()),
+                                         read_png(testing::baseline_dir() / "frame_3d.png"));
   EXPECT_FALSE(images_match(difference));
   EXPECT_GT(difference.fraction_differing, 0.01);
 }

@@ -340,12 +340,13 @@ double surge_front(const ParticleSet<2>& fluid, double dx);
 
 // Binned pressure against height at the end of the run next to rho0 |g| (surface - y)
 // (profile.csv); the summary gets the largest relative deviation in the interior.
-class PressureProfile final : public Analyzer {
+template <int Dim>
+class PressureProfile final : public BasicAnalyzer<Dim> {
  public:
-  PressureProfile(const TankGeometry& geometry, double rho0, double gravity, double h, int bins,
-                  const std::filesystem::path& directory);
-  void after_step(const SimulationState<2>&, const Point2&) override {}
-  void end_phase(const SimulationState<2>& state) override;
+  PressureProfile(const TankGeometryOf<Dim>& geometry, double rho0, double gravity, double h,
+                  int bins, const std::filesystem::path& directory);
+  void after_step(const SimulationState<Dim>&, const Vec<Dim>&) override {}
+  void end_phase(const SimulationState<Dim>& state) override;
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "profile"; }
   Json save_state() const override { return {{"worst_deviation", worst_deviation_}}; }
@@ -354,7 +355,7 @@ class PressureProfile final : public Analyzer {
   }
 
  private:
-  const TankGeometry& geometry_;
+  const TankGeometryOf<Dim>& geometry_;
   double rho0_, gravity_, h_;
   int bins_;
   std::filesystem::path file_;
@@ -372,8 +373,9 @@ struct ProfileBin {
 double tait_hydrostatic_pressure(double rho0, double sound_speed, double gravity, double depth);
 // Interior fluid (at least 3 h from walls and the surface) binned by height, with the Tait
 // hydrostatic pressure of each bin's depth as the reference.
-std::vector<ProfileBin> pressure_profile(const TankGeometry& geometry, const ParticleSet<2>& fluid,
-                                         double rho0, double gravity, double h, int bins,
-                                         double sound_speed);
+template <int Dim>
+std::vector<ProfileBin> pressure_profile(const TankGeometryOf<Dim>& geometry,
+                                         const ParticleSet<Dim>& fluid, double rho0, double gravity,
+                                         double h, int bins, double sound_speed);
 
 }  // namespace sloshsph

@@ -23,6 +23,10 @@ struct ValidationOutcome {
 // largest compression).
 ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
                                       const TankRun& run, const std::filesystem::path& directory);
+// 3-D: hydrostatic_profile, full_compartment and stability (the case reader refuses the
+// others in a 3-D case).
+ValidationOutcome evaluate_validation(const std::string& metric, const TankRun3& run,
+                                      const std::filesystem::path& directory);
 
 // A run against a published dam-break experiment (ExperimentSpec's scaling).
 struct ExperimentComparison {
@@ -138,7 +142,8 @@ struct TaylorGreenDecay {
 TaylorGreenDecay taylor_green_decay(const std::vector<double>& t,
                                     const std::vector<double>& kinetic, double rate);
 
-std::size_t particles_outside(const TankGeometry& geometry, const ParticleSet<2>& fluid);
+template <int Dim>
+std::size_t particles_outside(const TankGeometryOf<Dim>& geometry, const ParticleSet<Dim>& fluid);
 
 Point2 centroid(const ParticleSet<2>& fluid);
 
