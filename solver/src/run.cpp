@@ -73,6 +73,7 @@ SceneInfo describe_scene_3d(const CaseSpec& spec) {
   for (std::size_t k = 0; k < 4; ++k) s.wall_polylines.push_back({root[k], tip[k]});
   for (std::size_t r = 1; r + 1 < g.stations.size(); ++r)
     s.wall_polylines.push_back(section(g.stations[r]));
+  s.mid_chord = {{0.0, 0.0, 0.5 * box.root_chord}, {box.span, 0.0, 0.5 * box.tip_chord}};
   for (const BoxFace face : {BoxFace::lower_skin, BoxFace::upper_skin, BoxFace::front_spar,
                              BoxFace::rear_spar, BoxFace::root, BoxFace::tip}) {
     if (box.periodic_chord && (face == BoxFace::front_spar || face == BoxFace::rear_spar)) continue;

@@ -165,10 +165,13 @@ Scene3d make_scene_3d() {
     info.name = "C0" + std::to_string(k + 1);
     info.lower = {double(k), 0, 0};
     info.upper = {double(k + 1), height, chord};
+    info.outline = {{double(k), 0, 0}, {double(k + 1), 0, 0}, {double(k + 1), height, 0},
+                    {double(k), height, 0}};
     scene.compartments.push_back(info);
   }
   scene.domain_lower = Eigen::Vector3d::Zero();
   scene.domain_upper = {length, height, chord};
+  scene.mid_chord = {{0, 0, 0.5 * chord}, {length, 0, 0.5 * chord}};
   const double dx = 0.05;
   for (int i = 0; i < 60; ++i) {
     for (int k = 0; k < 20; ++k) {
@@ -206,6 +209,24 @@ TEST(FrameRenderer, ThreeDimensionalFrameMatchesBaseline) {
   for (std::size_t p = 0; p + 2 < image.rgb.size(); p += 3)
     red += image.rgb[p] > 200 && image.rgb[p + 1] < 40 && image.rgb[p + 2] < 40;
   EXPECT_GT(red, 10u);
+}
+
+TEST(FrameRenderer, ThreeDimensionalSectionViewMatchesBaseline) {
+  FrameStyle style = small_style();
+  style.height = 240;
+  style.section = true;
+  const Image image = render_3d(make_scene_3d(), style);
+  const auto difference = compare_with_baseline(image, "frame_3d_section");
+  EXPECT_TRUE(images_match(difference)) << "differing pixels: " << difference.fraction_differing;
+  // The lower 40 % holds the section: the fuel's compartment colours (orange, C02) appear there.
+  std::size_t orange = 0;
+  for (int y = image.height * 6 / 10; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const std::uint8_t* p = &image.rgb[3 * (static_cast<std::size_t>(y) * image.width + x)];
+      orange += p[0] > 230 && p[1] > 100 && p[1] < 150 && p[2] < 40;
+    }
+  }
+  EXPECT_GT(orange, 50u);
 }
 
 TEST(FrameRenderer, ThreeDimensionalSceneSeenFlatFailsTheComparison) {

@@ -108,6 +108,18 @@ struct FrameRenderer::Impl {
 
   vtkNew<vtkRenderer> scene_renderer;
   vtkNew<vtkRenderer> side_renderer;  // legend or scalar bar, in a strip right of the scene
+  // 3-D with FrameStyle::section: the mid-chord section below the oblique view.
+  vtkNew<vtkRenderer> section_renderer;
+  vtkNew<vtkPoints> section_points;
+  vtkNew<vtkUnsignedCharArray> section_colours;
+  vtkNew<vtkFloatArray> section_scalar;
+  vtkNew<vtkPolyData> section_fluid;
+  vtkNew<vtkPolyDataMapper> section_mapper;
+  vtkNew<vtkActor> section_actor;
+  vtkNew<vtkPolyData> section_walls;
+  vtkNew<vtkPolyDataMapper> section_walls_mapper;
+  vtkNew<vtkActor> section_walls_actor;
+  double section_pixels_per_metre = 1.0;
 
   vtkNew<vtkPoints> fluid_points;
   vtkNew<vtkCellArray> fluid_vertices;
@@ -148,6 +160,9 @@ struct FrameRenderer::Impl {
   double pixels_per_metre = 1.0;
 
   bool three_d() const { return scene.dim == 3; }
+  bool section_view() const { return three_d() && style.section; }
+  // Share of the frame's height the oblique (or 2-D) view takes; the section has the rest.
+  double scene_fraction() const { return section_view() ? 0.6 : 1.0; }
   // 3-D: the unit vector from the focal point to the camera (oblique: from aft of the rear
   // spar, above, a little from the root, so that the span runs left to right as in 2-D), and
   // the screen axes it gives with y up.
@@ -170,6 +185,9 @@ struct FrameRenderer::Impl {
   void update_region(const FrameState& state);
   void frame_camera();
   void frame_camera_3d();
+  void build_section();
+  void update_section(const ParticleView& view, double spacing);
+  void frame_section_camera();
 };
 
 void FrameRenderer::Impl::build_pipeline() {
@@ -512,17 +530,18 @@ void FrameRenderer::Impl::frame_camera_3d() {
     u_min = std::min(u_min, up.dot(p)), u_max = std::max(u_max, up.dot(p));
   }
   const double scene_width_px = style.width - side_strip_pixels();
+  const double view_height = scene_fraction() * style.height;
   const double margin_x = 0.015 * scene_width_px;
   const double top_band = 2.0 * font_pixels();
-  const double margin_bottom = 0.04 * style.height;
+  const double margin_bottom = 0.04 * view_height;
   const double usable_w = std::max(1.0, scene_width_px - 2 * margin_x);
-  const double usable_h = std::max(1.0, style.height - top_band - margin_bottom);
+  const double usable_h = std::max(1.0, view_height - top_band - margin_bottom);
   const double w = r_max > r_min ? r_max - r_min : 1.0, h = u_max > u_min ? u_max - u_min : 1.0;
   pixels_per_metre = std::min(usable_w / w, usable_h / h);
   const double band_centre_px = margin_bottom + 0.5 * usable_h;
   const double centre_r = 0.5 * (r_min + r_max);
   const double centre_u =
-      0.5 * (u_min + u_max) + (0.5 * style.height - band_centre_px) / pixels_per_metre;
+      0.5 * (u_min + u_max) + (0.5 * view_height - band_centre_px) / pixels_per_metre;
   const Eigen::Vector3d middle = 0.5 * (low + high);
   const Eigen::Vector3d focal =
       middle + (centre_r - right.dot(middle)) * right + (centre_u - up.dot(middle)) * up;
@@ -531,9 +550,114 @@ void FrameRenderer::Impl::frame_camera_3d() {
   camera->SetFocalPoint(focal.x(), focal.y(), focal.z());
   camera->SetPosition(eye.x(), eye.y(), eye.z());
   camera->SetViewUp(up.x(), up.y(), up.z());
-  camera->SetParallelScale(0.5 * style.height / pixels_per_metre);
+  camera->SetParallelScale(0.5 * view_height / pixels_per_metre);
   camera->SetClippingRange(0.5 * scene_depth, 3.5 * scene_depth);
   framed = {r_min, u_min, r_max, u_max};
+}
+
+void FrameRenderer::Impl::build_section() {
+  const double strip = static_cast<double>(side_strip_pixels()) / style.width;
+  const double split = 1.0 - scene_fraction();
+  scene_renderer->SetViewport(0.0, split, 1.0 - strip, 1.0);
+  section_renderer->SetViewport(0.0, 0.0, 1.0 - strip, split);
+  if (!section_view()) return;
+  section_renderer->SetBackground(0.96, 0.96, 0.96);  // set apart from the view above
+  section_renderer->GetActiveCamera()->ParallelProjectionOn();
+  section_fluid->SetPoints(section_points);
+  section_colours->SetNumberOfComponents(3);
+  section_mapper->SetInputData(section_fluid);
+  section_mapper->SetScalarModeToUsePointData();
+  if (style.color_by == ColorBy::compartment) {
+    section_fluid->GetPointData()->SetScalars(section_colours);
+    section_mapper->SetColorModeToDirectScalars();
+  } else {
+    section_fluid->GetPointData()->SetScalars(section_scalar);
+    section_mapper->SetLookupTable(lookup_table);
+    section_mapper->SetColorModeToMapScalars();
+    section_mapper->UseLookupTableScalarRangeOn();
+  }
+  section_actor->SetMapper(section_mapper);
+  section_actor->GetProperty()->LightingOff();
+  section_renderer->AddActor(section_actor);
+  // The compartments' sides (x-y outlines): the section's skins, ends and rib stations.
+  vtkNew<vtkPoints> points;
+  vtkNew<vtkCellArray> lines;
+  for (const auto& c : scene.compartments) {
+    if (c.outline.size() < 2) continue;
+    lines->InsertNextCell(static_cast<vtkIdType>(c.outline.size() + 1));
+    for (const auto& p : c.outline)
+      lines->InsertCellPoint(points->InsertNextPoint(p.x(), p.y(), 1.0));
+    lines->InsertCellPoint(
+        points->InsertNextPoint(c.outline.front().x(), c.outline.front().y(), 1.0));
+  }
+  section_walls->SetPoints(points);
+  section_walls->SetLines(lines);
+  section_walls_mapper->SetInputData(section_walls);
+  section_walls_actor->SetMapper(section_walls_mapper);
+  section_walls_actor->GetProperty()->SetColor(0.0, 0.0, 0.0);
+  section_walls_actor->GetProperty()->LightingOff();
+  section_walls_actor->GetProperty()->SetLineWidth(
+      std::max(1.0f, static_cast<float>(style.height) / 240.f));
+  section_renderer->AddActor(section_walls_actor);
+}
+
+void FrameRenderer::Impl::update_section(const ParticleView& view, double spacing) {
+  // The fluid within one particle spacing of the mid-chord plane, flattened onto z = 0.
+  auto mid_chord_z = [&](double x) {
+    const auto& line = scene.mid_chord;
+    if (line.empty()) return 0.5 * (scene.domain_lower.z() + scene.domain_upper.z());
+    if (line.size() == 1 || x <= line.front().x()) return line.front().z();
+    for (std::size_t k = 1; k < line.size(); ++k) {
+      if (x <= line[k].x()) {
+        const double f = (x - line[k - 1].x()) / (line[k].x() - line[k - 1].x());
+        return line[k - 1].z() + f * (line[k].z() - line[k - 1].z());
+      }
+    }
+    return line.back().z();
+  };
+  const double half = 0.5 * (spacing > 0.0 ? spacing : 0.01);
+  vtkNew<vtkCellArray> vertices;
+  section_points->Reset();
+  section_colours->Reset();
+  section_scalar->Reset();
+  const std::uint8_t* rgb = fluid_colours->GetPointer(0);
+  const float* value = fluid_scalar->GetPointer(0);
+  for (std::size_t i = 0; i < view.count; ++i) {
+    const double* p = view.position + 3 * i;
+    if (std::abs(p[2] - mid_chord_z(p[0])) > half) continue;
+    const vtkIdType id = section_points->InsertNextPoint(p[0], p[1], 0.0);
+    vertices->InsertNextCell(1, &id);
+    if (style.color_by == ColorBy::compartment) {
+      section_colours->InsertNextTypedTuple(rgb + 3 * i);
+    } else {
+      section_scalar->InsertNextValue(value[i]);
+    }
+  }
+  section_fluid->SetVerts(vertices);
+  section_points->Modified();
+  section_colours->Modified();
+  section_scalar->Modified();
+  section_fluid->Modified();
+}
+
+void FrameRenderer::Impl::frame_section_camera() {
+  // The tank's x-y extent, seen along the chord, filling the lower band.
+  const double scene_width_px = style.width - side_strip_pixels();
+  const double view_height = (1.0 - scene_fraction()) * style.height;
+  const double usable_w = std::max(1.0, 0.97 * scene_width_px);
+  const double usable_h = std::max(1.0, 0.9 * view_height);
+  const Eigen::Vector3d& low = scene.domain_lower;
+  const Eigen::Vector3d& high = scene.domain_upper;
+  const double w = high.x() > low.x() ? high.x() - low.x() : 1.0;
+  const double h = high.y() > low.y() ? high.y() - low.y() : 1.0;
+  section_pixels_per_metre = std::min(usable_w / w, usable_h / h);
+  const double cx = 0.5 * (low.x() + high.x()), cy = 0.5 * (low.y() + high.y());
+  vtkCamera* camera = section_renderer->GetActiveCamera();
+  camera->SetFocalPoint(cx, cy, 0.0);
+  camera->SetPosition(cx, cy, 10.0);
+  camera->SetViewUp(0.0, 1.0, 0.0);
+  camera->SetParallelScale(0.5 * view_height / section_pixels_per_metre);
+  camera->SetClippingRange(1.0, 20.0);
 }
 
 FrameRenderer::FrameRenderer(OffscreenContext& context, FrameStyle style)
@@ -550,6 +674,7 @@ void FrameRenderer::set_scene(const SceneInfo& scene) {
   impl_->framed = empty_box();
   impl_->build_walls();
   impl_->build_legend();
+  impl_->build_section();
 }
 
 void FrameRenderer::render(const FrameState& state) {
@@ -576,6 +701,17 @@ void FrameRenderer::render(const FrameState& state) {
   point_pixels = std::clamp(point_pixels, 1.0, 64.0);
   m.fluid_actor->GetProperty()->SetPointSize(static_cast<float>(point_pixels));
   m.fluid_actor->GetProperty()->SetRenderPointsAsSpheres(point_pixels >= 3.0);
+  if (m.section_view()) {
+    const ParticleView& view = state.fluid;
+    const double spacing = view.count > 0 && view.mass && view.density && view.density[0] > 0.0
+                               ? std::cbrt(view.mass[0] / view.density[0])
+                               : 0.0;
+    m.update_section(view, spacing);
+    m.frame_section_camera();
+    const double pixels =
+        m.style.point_size > 0.0 ? m.style.point_size : 1.1 * spacing * m.section_pixels_per_metre;
+    m.section_actor->GetProperty()->SetPointSize(static_cast<float>(std::clamp(pixels, 1.0, 64.0)));
+  }
 
   const auto& g = state.centre_of_gravity;
   if (m.three_d()) {
@@ -592,7 +728,11 @@ void FrameRenderer::render(const FrameState& state) {
   m.time_text->SetInput(label);
 
   m.context.set_size(m.style.width, m.style.height);
-  m.context.show({m.scene_renderer, m.side_renderer});
+  if (m.section_view()) {
+    m.context.show({m.scene_renderer, m.section_renderer, m.side_renderer});
+  } else {
+    m.context.show({m.scene_renderer, m.side_renderer});
+  }
   m.context.render();
 }
 

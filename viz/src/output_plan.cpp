@@ -33,6 +33,8 @@ FrameSettings parse_frames(ConfigNode node) {
     s.region_mode = region == "tank" ? FrameStyle::Region::tank : FrameStyle::Region::automatic;
   }
   s.point_size = node.number("point_size", 0.0, Range::closed(0.0, 64.0));
+  // 3-D: below the oblique view, the spanwise section at mid-chord (2-D runs ignore it).
+  s.section = node.boolean("section", false);
   if (node.has("color_range")) {
     const auto range = node.numbers("color_range", {}, 2);
     if (!(range[1] > range[0])) {

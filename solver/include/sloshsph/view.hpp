@@ -40,6 +40,9 @@ struct SceneInfo {
   // can draw the far ones and cut away those between the camera and the fluid.
   std::vector<std::vector<Eigen::Vector3d>> wall_faces;
   std::vector<Eigen::Vector3d> wall_face_normals;
+  // 3-D only: the mid-chord line from root to tip (z of the section at each x, linear between
+  // the points), for a spanwise section view.
+  std::vector<Eigen::Vector3d> mid_chord;
   std::vector<CompartmentInfo> compartments;  // empty for scenes without them
   Eigen::Vector3d domain_lower{0, 0, 0};
   Eigen::Vector3d domain_upper{0, 0, 0};

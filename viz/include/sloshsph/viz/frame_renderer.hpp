@@ -28,6 +28,9 @@ struct FrameStyle {
   enum class Region { automatic, tank, fixed } region_mode = Region::automatic;
   std::array<double, 4> region{0, 0, 0, 0};
   double point_size = 0.0;                           // pixels; 0 = from the particle spacing
+  // 3-D scenes: a second view below the oblique one, the spanwise section at mid-chord (the
+  // fluid within one particle spacing of it, seen along the chord).
+  bool section = false;
   std::optional<std::array<double, 2>> color_range;  // pressure / speed; absent = grows with data
   std::vector<Rgb> palette = compartment_palette();  // index = origin compartment
 };
