@@ -131,7 +131,24 @@ Row run_one(const fs::path& file, const Json& document, const CaseSpec& base, do
   row.bound = spec.validation.bound;
   fs::create_directories(directory);
   write_file_atomically(directory / "resolved.json", spec.resolved.dump(2) + '\n');
-  if (spec.dimension == 3) {
+  if (spec.validation.metric == "two_d_consistency") {
+    // The 3-D run, then the same case as the 2-D section it extrudes, beside it.
+    TankRun3 run(spec);
+    run_and_evaluate(spec, run, directory, row, [&] {
+      const fs::path section_dir = directory / "section_2d";
+      fs::create_directories(section_dir);
+      const CaseSpec section = parse_case(two_d_section_of(d), file.parent_path());
+      write_file_atomically(section_dir / "resolved.json", section.resolved.dump(2) + '\n');
+      TankRun section_run(section);
+      attach_case_analyzers(section_run, section_dir);
+      section_run.run();
+      const Json section_summary = section_run.summary();
+      write_file_atomically(section_dir / "summary.json", section_summary.dump(2) + '\n');
+      ValidationOutcome outcome = compare_peak_loads(run.summary(), section_summary);
+      outcome.particles_lost = particles_outside<3>(run.geometry(), run.state().fluid);
+      return outcome;
+    });
+  } else if (spec.dimension == 3) {
     TankRun3 run(spec);
     run_and_evaluate(spec, run, directory, row,
                      [&] { return evaluate_validation(spec.validation.metric, run, directory); });

@@ -624,3 +624,34 @@ TEST(WingBox, PeriodicChordHasNoSparsAndNothingBeyondThePeriod) {
 
 }  // namespace
 }  // namespace sloshsph
+
+namespace sloshsph {
+namespace {
+
+// The 2-D section's openings extruded along the chord: the gaps and the outboard ribs' slit
+// run across the whole chord, so that a chord-periodic box is the 2-D wing tank extruded.
+TEST(WingBox, ExtrudedOpeningsRunAcrossTheWholeChord) {
+  WingBoxSpec s;
+  s.span = 1.0, s.root_height = s.tip_height = 0.5, s.root_chord = s.tip_chord = 0.3;
+  s.rib_count = 3, s.ribs_with_holes = 1, s.hole_height_fraction = 0.06;
+  s.extruded_openings = true;
+  const TankGeometry3 g = make_wing_box(s);
+  const double h = 0.5, gap = 0.06 * h, slit = 0.5 * 0.06 * h;
+  for (double z = 0.0; z <= 0.3; z += 0.01) {
+    for (std::size_t r = 0; r < 3; ++r) {
+      EXPECT_FALSE(g.rib_solid(r, 0.5 * gap, z)) << r << " " << z;
+      EXPECT_FALSE(g.rib_solid(r, h - 0.5 * gap, z)) << r << " " << z;
+      EXPECT_TRUE(g.rib_solid(r, 0.25 * h, z)) << r << " " << z;
+      // Only the outboard rib has the slit.
+      EXPECT_EQ(g.rib_solid(r, 0.5 * h + 0.5 * slit, z), r != 2) << r << " " << z;
+    }
+  }
+  // Distances to the rib: from a point in the gap, to the gap's edge.
+  const double x = g.stations[1];
+  EXPECT_NEAR(g.distance_to_ribs(Point3(x, 0.5 * gap, 0.15)), 0.5 * gap, 1e-12);
+  EXPECT_TRUE(g.rib_between(Point3(x - 0.01, 0.25, 0.1), Point3(x + 0.01, 0.25, 0.1)));
+  EXPECT_FALSE(g.rib_between(Point3(x - 0.01, 0.5 * gap, 0.1), Point3(x + 0.01, 0.5 * gap, 0.1)));
+}
+
+}  // namespace
+}  // namespace sloshsph

@@ -8,6 +8,7 @@
 
 #include "sloshsph/analysis.hpp"
 #include "sloshsph/checkpoint.hpp"
+#include "sloshsph/validation.hpp"
 #include "test_support.hpp"
 
 namespace sloshsph {
@@ -146,6 +147,39 @@ TEST(WingBoxRun, CaseKeysThatAreTwoDimensionalAreRefusedByName) {
     EXPECT_NE(std::string(e.what()).find("/tank_acceleration/chord"), std::string::npos)
         << e.what();
   }
+}
+
+TEST(WingBoxRun, TheTwoDimensionalSectionOfTheConsistencyCaseIsTheExtrudedTank) {
+  const Json three = testing::load_case("cases/validation/consistency_2d_3d.json");
+  const Json two = two_d_section_of(three);
+  EXPECT_EQ(two["dimension"], 2);
+  EXPECT_EQ(two["geometry"]["type"], "wing_tank");
+  EXPECT_EQ(two["geometry"]["hole_fraction"], three["geometry"]["hole_height_fraction"]);
+  EXPECT_FALSE(two.contains("validation"));
+  EXPECT_EQ(two["phases"], three["phases"]);
+  const CaseSpec spec2 = testing::parse(two), spec3 = testing::parse(three);
+  // The section's area times the chord is the box's volume; the ribs are at the same stations.
+  EXPECT_NEAR(spec2.geometry.area() * 0.48, spec3.geometry3.volume(), 1e-9);
+  EXPECT_EQ(spec2.geometry.stations, spec3.geometry3.stations);
+}
+
+TEST(WingBoxRun, PeakLoadsAreComparedOnTheLoadedSkinsOnly) {
+  auto summary = [](double c01, double c02, double c03) {
+    return Json{{"peak_skin_pressure",
+                 {{"C01_L", {{"peak_pressure_pa", c01}}},
+                  {"C02_L", {{"peak_pressure_pa", c02}}},
+                  {"C03_L", {{"peak_pressure_pa", c03}}}}}};
+  };
+  // C03 carries under 2 % of the largest load: its factor 3 does not count.
+  const ValidationOutcome same = compare_peak_loads(summary(1000, 500, 30), summary(1000, 500, 10));
+  EXPECT_DOUBLE_EQ(same.error, 0.0);
+  const ValidationOutcome off = compare_peak_loads(summary(1000, 600, 10), summary(1000, 500, 10));
+  EXPECT_NEAR(off.error, 0.2, 1e-12);
+  // A suction peak is no load: its sign change does not count.
+  const ValidationOutcome suction =
+      compare_peak_loads(summary(1000, 500, 300), summary(1000, 500, -300));
+  EXPECT_DOUBLE_EQ(suction.error, 0.0);
+  EXPECT_NE(off.detail.find("C02_L"), std::string::npos) << off.detail;
 }
 
 }  // namespace

@@ -234,6 +234,7 @@ TankGeometry3 parse_wing_box(ConfigNode node, std::string& type, bool& spar_pres
       node.number("hole_height_fraction", box.hole_height_fraction, Range::closed(0.0, 0.8));
   box.hole_width = node.number("hole_width", box.hole_width, Range::non_negative());
   box.periodic_chord = node.boolean("periodic_chord", false);
+  box.extruded_openings = node.choice("rib_openings", "slots", {"slots", "extruded"}) == "extruded";
   if (box.periodic_chord && box.root_chord != box.tip_chord) {
     throw ConfigError(node.path() + "/tip_chord",
                       "a wing box periodic along its chord needs tip_chord = root_chord");
@@ -865,13 +866,21 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
         v.choice("metric", "stability",
                  {"hydrostatic_profile", "full_compartment", "sloshing_period", "sloshing_damping",
                   "free_fall", "poiseuille", "taylor_green", "still_water", "stability",
-                  "dam_break_experiment"});
+                  "dam_break_experiment", "two_d_consistency"});
     if (spec.dimension == 3 && spec.validation.metric != "hydrostatic_profile" &&
-        spec.validation.metric != "full_compartment" && spec.validation.metric != "stability") {
+        spec.validation.metric != "full_compartment" && spec.validation.metric != "stability" &&
+        spec.validation.metric != "two_d_consistency") {
       throw ConfigError(v.path() + "/metric",
-                        "a 3-D case can be validated by hydrostatic_profile, full_compartment or "
-                        "stability (got \"" +
+                        "a 3-D case can be validated by hydrostatic_profile, full_compartment, "
+                        "two_d_consistency or stability (got \"" +
                             spec.validation.metric + "\")");
+    }
+    if (spec.validation.metric == "two_d_consistency" &&
+        (spec.dimension != 3 || !spec.geometry3.box.periodic_chord ||
+         !spec.geometry3.box.extruded_openings || spec.output.pressures_every <= 0.0)) {
+      throw ConfigError(v.path() + "/metric",
+                        "\"two_d_consistency\" needs a 3-D wing box with periodic_chord, "
+                        "rib_openings \"extruded\" and output.pressures");
     }
     if (spec.validation.metric == "taylor_green") {
       // The decay is read from energy.csv, of the vortex the fill starts.

@@ -103,6 +103,7 @@ struct RibLayout {
   double slot_height = 0.0, slot_half_width = 0.0, first_slot = 0.0, pitch = 0.0;
   int holes = 0;
   double hole_half_width = 0.0, hole_half_height = 0.0;
+  bool extruded = false;  // full-chord gaps (slot_height) and slit (hole_half_height)
 
   double slot_centre(int k) const { return first_slot + k * pitch; }
   double hole_centre(int k) const { return chord * (k + 0.5) / holes; }
@@ -124,13 +125,14 @@ RibLayout rib_layout(const TankGeometry3& g, std::size_t r) {
   rib.x = g.stations[r + 1];
   rib.height = box.height_at(rib.x);
   rib.chord = box.chord_at(rib.x);
-  rib.slots = slot_count(box, rib.chord);
+  rib.extruded = box.extruded_openings;
+  rib.slots = rib.extruded ? 0 : slot_count(box, rib.chord);
   rib.slot_height = box.slot_fraction * rib.height;
   rib.slot_half_width = 0.5 * box.slot_width;
   rib.pitch = box.slot_pitch;
   rib.first_slot = 0.5 * rib.chord - 0.5 * (rib.slots - 1) * box.slot_pitch;
   if (static_cast<int>(r) >= box.rib_count - box.ribs_with_holes) {
-    rib.holes = box.holes_per_rib;
+    rib.holes = rib.extruded ? 0 : box.holes_per_rib;
     rib.hole_half_width = 0.5 * box.hole_width;
     rib.hole_half_height = 0.5 * box.hole_height_fraction * rib.height;
   }
@@ -146,6 +148,10 @@ bool solid_at(const RibLayout& rib, bool periodic, double y, double z) {
   const double slack = 1e-12 * (h + c);  // grid points computed on the section's edges count
   if (periodic) z = wrap(z, c);
   if (y < -slack || y > h + slack || (!periodic && (z < -slack || z > c + slack))) return false;
+  if (rib.extruded) {
+    return y >= rib.slot_height && y <= h - rib.slot_height &&
+           std::abs(y - 0.5 * h) >= rib.hole_half_height;
+  }
   if (rib.slots > 0 && (y < rib.slot_height || y > h - rib.slot_height)) {
     const int k = std::clamp(static_cast<int>(std::lround((z - rib.first_slot) / rib.pitch)), 0,
                              rib.slots - 1);
@@ -179,6 +185,14 @@ double section_distance(const RibLayout& rib, bool periodic, double y, double z)
       d = std::min(d, segment_distance(q, Point2(y0, z0), Point2(y1, z1)));
     }
   };
+  if (rib.extruded) {
+    // The gaps' and the slit's edges run across the whole chord.
+    for (const double edge : {rib.slot_height, h - rib.slot_height}) piece(edge, 0.0, edge, c);
+    if (rib.hole_half_height > 0.0) {
+      for (const double edge : {0.5 * h - rib.hole_half_height, 0.5 * h + rib.hole_half_height})
+        piece(edge, 0.0, edge, c);
+    }
+  }
   for (const double skin : {0.0, h}) {
     // The slot's end, slot_height from the skin, toward the section's middle.
     const double end = skin == 0.0 ? rib.slot_height : h - rib.slot_height;
@@ -258,7 +272,11 @@ TankGeometry3 make_wing_box(const WingBoxSpec& spec) {
   require(spec.ribs_with_holes >= 0 && spec.ribs_with_holes <= spec.rib_count, "ribs_with_holes",
           "must be in [0, rib_count]");
   require(spec.holes_per_rib >= 0, "holes_per_rib", "must not be negative");
-  if (spec.ribs_with_holes > 0 && spec.holes_per_rib > 0) {
+  if (spec.ribs_with_holes > 0 && spec.extruded_openings) {
+    require(spec.hole_height_fraction > 0.0 &&
+                spec.hole_height_fraction < 1.0 - 2.0 * spec.slot_fraction,
+            "hole_height_fraction", "must be in (0, 1 - 2 slot_fraction)");
+  } else if (spec.ribs_with_holes > 0 && spec.holes_per_rib > 0) {
     // A hole must stay clear of the slots and of its neighbours: its own share of the chord.
     require(spec.hole_height_fraction > 0.0 &&
                 spec.hole_height_fraction < 1.0 - 2.0 * spec.slot_fraction,

@@ -316,6 +316,62 @@ Point2 centroid(const ParticleSet<2>& fluid) {
   return moment / total_mass(fluid);
 }
 
+Json two_d_section_of(const Json& three_d_case) {
+  Json d = three_d_case;
+  const Json box = three_d_case.value("geometry", Json::object());
+  Json geometry = {{"type", "wing_tank"}};
+  // The 2-D wing tank's keys for the box's, where the 3-D case gives them.
+  for (const auto& [key3, key2] : std::vector<std::pair<std::string, std::string>>{
+           {"span", "length"},
+           {"root_height", "root_height"},
+           {"tip_height", "tip_height"},
+           {"rib_count", "rib_count"},
+           {"slot_fraction", "gap_fraction"},
+           {"ribs_with_holes", "ribs_with_holes"},
+           {"hole_height_fraction", "hole_fraction"}}) {
+    if (box.contains(key3)) geometry[key2] = box[key3];
+  }
+  d["dimension"] = 2;
+  d["name"] = three_d_case.value("name", std::string("case")) + "_2d";
+  d["geometry"] = geometry;
+  d.erase("validation");
+  return d;
+}
+
+ValidationOutcome compare_peak_loads(const Json& summary_3d, const Json& summary_2d) {
+  ValidationOutcome out;
+  out.error = kNaN;
+  const Json& peaks2 = summary_2d.value("peak_skin_pressure", Json::object());
+  const Json& peaks3 = summary_3d.value("peak_skin_pressure", Json::object());
+  double largest = 0.0;
+  for (const auto& [name, peak] : peaks2.items())
+    largest = std::max(largest, std::abs(peak["peak_pressure_pa"].get<double>()));
+  if (!(largest > 0.0) || peaks3.empty()) {
+    out.detail = "no skin pressures to compare";
+    return out;
+  }
+  double worst = 0.0;
+  std::string worst_skin;
+  int compared = 0;
+  for (const auto& [name, peak] : peaks2.items()) {
+    const double p2 = peak["peak_pressure_pa"].get<double>();
+    // A skin the fuel presses on: a suction peak (the fluid's tension, a few per cent of the
+    // loads) is the particles' noise, not a load.
+    if (p2 < 0.02 * largest || !peaks3.contains(name)) continue;
+    const double p3 = peaks3[name]["peak_pressure_pa"].get<double>();
+    const double difference = std::abs(p3 - p2) / std::abs(p2);
+    if (difference >= worst) worst = difference, worst_skin = name;
+    ++compared;
+  }
+  out.error = compared > 0 ? worst : kNaN;
+  out.detail = format(
+                   "largest |P3 - P2| / P2 of the 25 ms peak skin pressures over %g skins "
+                   "pressed to 2 %% of the largest (%.4g at ",
+                   compared, worst) +
+               worst_skin + ") against the same case as the 2-D section";
+  return out;
+}
+
 ExperimentComparison compare_with_experiment(const ExperimentSpec& e, double rho0, double gravity,
                                              const std::vector<double>& front_t,
                                              const std::vector<double>& front_x,

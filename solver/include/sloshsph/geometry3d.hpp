@@ -37,6 +37,12 @@ struct WingBoxSpec {
   // Unlike 2-D, the box may be open and periodic along the chord (z): a 3-D tank of short
   // chord that reproduces the 2-D section (the 2-D/3-D consistency case); then no spars.
   bool periodic_chord = false;
+  // The ribs' openings: stringer slots and elliptical holes (false), or the 2-D section's
+  // openings extruded along the chord (true): gaps slot_fraction of the rib height high at both
+  // skins across the whole chord, and in the ribs_with_holes outboard ribs a slit across the
+  // whole chord at mid-height, hole_height_fraction of the rib height high. With a periodic
+  // chord the box is then the 2-D wing tank extruded (the 2-D/3-D consistency case).
+  bool extruded_openings = false;
 
   double height_at(double x) const { return root_height + (tip_height - root_height) * x / span; }
   double chord_at(double x) const { return root_chord + (tip_chord - root_chord) * x / span; }

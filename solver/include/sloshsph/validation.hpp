@@ -28,6 +28,15 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
 ValidationOutcome evaluate_validation(const std::string& metric, const TankRun3& run,
                                       const std::filesystem::path& directory);
 
+// The 2-D/3-D consistency case (metric two_d_consistency): the 3-D case document of a
+// chord-periodic wing box with extruded rib openings, as the 2-D wing-tank section it
+// extrudes (same phases, scheme and outputs; no validation section).
+Json two_d_section_of(const Json& three_d_case);
+// The 3-D run's 25 ms peak skin pressures against the 2-D run's: the largest relative
+// difference over the skins whose 2-D peak is a pressure (not a suction) of at least 2 % of the
+// largest 2-D peak.
+ValidationOutcome compare_peak_loads(const Json& summary_3d, const Json& summary_2d);
+
 // A run against a published dam-break experiment (ExperimentSpec's scaling).
 struct ExperimentComparison {
   double front_error = 0.0;  // largest |X_run - X_exp| over the measured times, over X at the last
