@@ -652,9 +652,9 @@ void write_checkpoint(const std::filesystem::path& file, const BasicRunSnapshot<
   }
 }
 
-template <int Dim>
-BasicRunSnapshot<Dim> read_checkpoint(const std::filesystem::path& file) {
-  QuietHdf5Errors quiet;
+namespace {
+// Opens a checkpoint read-only, or throws CheckpointError saying why it cannot be read.
+Handle open_for_reading(const std::filesystem::path& file) {
   const std::string name = file.string();
   if (!std::filesystem::is_regular_file(file))
     throw CheckpointError("checkpoint " + name + ": no such file");
@@ -670,6 +670,15 @@ BasicRunSnapshot<Dim> read_checkpoint(const std::filesystem::path& file) {
     throw CheckpointError("checkpoint " + name +
                           ": cannot open (truncated or corrupted: " + hdf5_error_text() + ")");
   }
+  return h5;
+}
+}  // namespace
+
+template <int Dim>
+BasicRunSnapshot<Dim> read_checkpoint(const std::filesystem::path& file) {
+  QuietHdf5Errors quiet;
+  const std::string name = file.string();
+  Handle h5 = open_for_reading(file);
   Reader r(h5.get(), name, std::filesystem::file_size(file));
   const hid_t root = h5.get();
   BasicRunSnapshot<Dim> s;
@@ -801,19 +810,7 @@ std::vector<std::string> checkpoint_incompatibilities(const BasicRunSnapshot<Dim
 int checkpoint_dimension(const std::filesystem::path& file) {
   QuietHdf5Errors quiet;
   const std::string name = file.string();
-  if (!std::filesystem::is_regular_file(file))
-    throw CheckpointError("checkpoint " + name + ": no such file");
-  if (H5Fis_hdf5(name.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw CheckpointError("checkpoint " + name + ": not an HDF5 file, or truncated or corrupted");
-  }
-  Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  H5Pset_fclose_degree(access.get(), H5F_CLOSE_STRONG);
-  Handle h5(H5Fopen(name.c_str(), H5F_ACC_RDONLY, access.get()), H5Fclose);
-  if (!h5.valid()) {
-    throw CheckpointError("checkpoint " + name +
-                          ": cannot open (truncated or corrupted: " + hdf5_error_text() + ")");
-  }
+  Handle h5 = open_for_reading(file);
   Reader r(h5.get(), name, std::filesystem::file_size(file));
   Json resolved;
   try {

@@ -210,11 +210,7 @@ FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const
   FillResult result;
   result.particles = points.size();
   if (points.empty()) return result;
-  double top = -std::numeric_limits<double>::infinity(), bottom = -top;
-  for (const auto& p : points) {
-    top = std::max(top, up.dot(p));
-    bottom = std::min(bottom, up.dot(p));
-  }
+  const auto [bottom, top] = extent_along(points, up);
   // The free surface sits half a spacing above the top row (the top particles' volumes).
   const double surface = spec.fraction ? std::min(level, top + 0.5 * dx) : top + 0.5 * dx;
   result.level = surface;

@@ -259,11 +259,7 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
   FillResult result;
   result.particles = points.size();
   if (points.empty()) return result;
-  double top = -std::numeric_limits<double>::infinity(), bottom = -top;
-  for (const auto& p : points) {
-    top = std::max(top, up.dot(p));
-    bottom = std::min(bottom, up.dot(p));
-  }
+  const auto [bottom, top] = extent_along(points, up);
   // As in 2-D: the free surface sits at most half a spacing above the top row.
   const double surface = std::min(level, top + 0.5 * dx);
   result.level = surface;

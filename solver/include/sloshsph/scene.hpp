@@ -1,8 +1,11 @@
 #pragma once
 // Turning a tank geometry into particles: wall particles along every wall line, and fluid
 // particles on a lattice filling the tank to a level or in given blocks.
+#include <algorithm>
+#include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sloshsph/eos.hpp"
@@ -88,6 +91,17 @@ struct FillResult {
 // `compressed_lattice` each lattice column is compressed toward its lowest particle.
 FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
                        double gravity, const TaitEos& eos, ParticleSet<2>& fluid);
+
+// The lowest and highest up . p over the points (the fill's rows, in 2-D and 3-D).
+template <class Point>
+std::pair<double, double> extent_along(const std::vector<Point>& points, const Point& up) {
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (const auto& p : points) {
+    low = std::min(low, up.dot(p));
+    high = std::max(high, up.dot(p));
+  }
+  return {low, high};
+}
 
 // The level (along up) below which `fraction` of the tank's area lies.
 double fill_level(const TankGeometry& geometry, const Point2& up, double fraction);
