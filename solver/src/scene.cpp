@@ -22,23 +22,6 @@ std::vector<SkinSegment> skin_segments(const TankGeometry& geometry) {
   return segments;
 }
 
-namespace {
-
-// Appends one wall particle and returns its index.
-std::size_t add_wall_particle(ParticleSet<2>& walls, const Point2& x, const Point2& normal,
-                              int segment, ParticleKind kind = ParticleKind::wall) {
-  const std::size_t i = walls.size();
-  walls.resize(i + 1);
-  walls.position[i] = x;
-  walls.normal[i] = normal;
-  walls.kind[i] = kind;
-  walls.segment[i] = segment;
-  walls.id[i] = static_cast<std::int64_t>(i);
-  return i;
-}
-
-}  // namespace
-
 void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,
                  std::vector<SkinSegment>& segments, bool include_outline) {
   const Polyline2& outline = include_outline ? geometry.outline : Polyline2{};

@@ -61,18 +61,6 @@ double quad_area(const Point3& p00, const Point3& p10, const Point3& p11, const 
   return 0.5 * (p11 - p00).cross(p01 - p10).norm();
 }
 
-std::size_t add_wall_particle(ParticleSet<3>& walls, const Point3& x, const Point3& normal,
-                              int segment, ParticleKind kind = ParticleKind::wall) {
-  const std::size_t i = walls.size();
-  walls.resize(i + 1);
-  walls.position[i] = x;
-  walls.normal[i] = normal;
-  walls.kind[i] = kind;
-  walls.segment[i] = segment;
-  walls.id[i] = static_cast<std::int64_t>(i);
-  return i;
-}
-
 // One particle at the centre of each cell of a grid of about `spacing` on the quad. Centres
 // keep every particle off the quad's edges, so faces sharing an edge never place it twice, and
 // each particle's share is its cell's exact area (the shares sum to the quad's area).

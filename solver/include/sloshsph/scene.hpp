@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -91,6 +92,22 @@ struct FillResult {
 // `compressed_lattice` each lattice column is compressed toward its lowest particle.
 FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
                        double gravity, const TaitEos& eos, ParticleSet<2>& fluid);
+
+// Appends one wall (or dummy boundary) particle and returns its index: the 2-D and 3-D
+// placements' one way of adding it.
+template <int Dim>
+std::size_t add_wall_particle(ParticleSet<Dim>& walls, const std::type_identity_t<Vec<Dim>>& x,
+                              const std::type_identity_t<Vec<Dim>>& normal, int segment,
+                              ParticleKind kind = ParticleKind::wall) {
+  const std::size_t i = walls.size();
+  walls.resize(i + 1);
+  walls.position[i] = x;
+  walls.normal[i] = normal;
+  walls.kind[i] = kind;
+  walls.segment[i] = segment;
+  walls.id[i] = static_cast<std::int64_t>(i);
+  return i;
+}
 
 // The lowest and highest up . p over the points (the fill's rows, in 2-D and 3-D).
 template <class Point>
