@@ -8,18 +8,22 @@
 
 namespace sloshsph {
 
-std::vector<SkinSegment> skin_segments(const TankGeometry& geometry) {
+std::vector<SkinSegment> upper_and_lower_skins(const std::vector<std::string>& names) {
   std::vector<SkinSegment> segments;
-  for (std::size_t c = 0; c < geometry.compartment_count(); ++c) {
+  for (std::size_t c = 0; c < names.size(); ++c) {
     for (const bool upper : {true, false}) {
       SkinSegment s;
-      s.name = geometry.compartment_names[c] + (upper ? "_U" : "_L");
+      s.name = names[c] + (upper ? "_U" : "_L");
       s.compartment = static_cast<int>(c);
       s.upper = upper;
       segments.push_back(s);
     }
   }
   return segments;
+}
+
+std::vector<SkinSegment> skin_segments(const TankGeometry& geometry) {
+  return upper_and_lower_skins(geometry.compartment_names);
 }
 
 void place_walls(const TankGeometry& geometry, double spacing, ParticleSet<2>& walls,

@@ -98,17 +98,8 @@ std::vector<SkinSegment> skin_segments(const TankGeometry3& geometry, bool spars
   if (spars && geometry.box.periodic_chord) {
     throw std::invalid_argument("skin_segments: a periodic_chord box has no spars");
   }
-  std::vector<SkinSegment> segments;
+  std::vector<SkinSegment> segments = upper_and_lower_skins(geometry.compartment_names);
   const std::size_t n = geometry.compartment_count();
-  for (std::size_t c = 0; c < n; ++c) {
-    for (const bool upper : {true, false}) {
-      SkinSegment s;
-      s.name = geometry.compartment_names[c] + (upper ? "_U" : "_L");
-      s.compartment = static_cast<int>(c);
-      s.upper = upper;
-      segments.push_back(s);
-    }
-  }
   if (!spars) return segments;
   for (std::size_t c = 0; c < n; ++c) {
     for (const bool rear : {false, true}) {

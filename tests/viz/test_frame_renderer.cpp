@@ -165,7 +165,9 @@ Scene3d make_scene_3d() {
     info.name = "C0" + std::to_string(k + 1);
     info.lower = {double(k), 0, 0};
     info.upper = {double(k + 1), height, chord};
-    info.outline = {{double(k), 0, 0}, {double(k + 1), 0, 0}, {double(k + 1), height, 0},
+    info.outline = {{double(k), 0, 0},
+                    {double(k + 1), 0, 0},
+                    {double(k + 1), height, 0},
                     {double(k), height, 0}};
     scene.compartments.push_back(info);
   }

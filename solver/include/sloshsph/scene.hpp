@@ -24,6 +24,8 @@ struct SkinSegment {
   double length = 0.0;  // wall length the segment's particles represent
 };
 
+// Each compartment's upper (2 c) and lower (2 c + 1) skin, in 2-D and 3-D alike.
+std::vector<SkinSegment> upper_and_lower_skins(const std::vector<std::string>& names);
 std::vector<SkinSegment> skin_segments(const TankGeometry& geometry);
 
 // Samples every outline edge and rib at about `spacing`, giving each outline particle its

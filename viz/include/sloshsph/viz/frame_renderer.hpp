@@ -27,7 +27,7 @@ struct FrameStyle {
   // tank: all walls; fixed: `region` = {xmin, ymin, xmax, ymax}.
   enum class Region { automatic, tank, fixed } region_mode = Region::automatic;
   std::array<double, 4> region{0, 0, 0, 0};
-  double point_size = 0.0;                           // pixels; 0 = from the particle spacing
+  double point_size = 0.0;  // pixels; 0 = from the particle spacing
   // 3-D scenes: a second view below the oblique one, the spanwise section at mid-chord (the
   // fluid within one particle spacing of it, seen along the chord).
   bool section = false;
