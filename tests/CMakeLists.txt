@@ -16,6 +16,7 @@ add_executable(solver_tests
   test_periodic.cpp
   test_convergence.cpp
   test_probes.cpp
+  test_box_tank_3d.cpp
   test_taylor_green.cpp
   test_three_d.cpp
   test_wing_box.cpp

@@ -630,27 +630,29 @@ void ExtremesTracker<Dim>::restore_state(const Json& saved) {
   csv_.restore(saved);
 }
 
-// ---------------------------------------------------------------- pressure probes
+// ---------------------------------------------------------------- kernel samples at points
 
 namespace {
-// Midpoint rule on a 64 x 64 grid over the support's square: the kernel's share inside the tank
-// and in view of the probe, over its share on the whole grid (so that an open support gives 1).
-double visible_kernel_share(const TankGeometry& geometry, const PeriodicBox<2>& box,
-                            const Kernel<2>& kernel, double support, const Point2& probe) {
-  constexpr int n = 64;
+// Midpoint rule on a grid over the support's square (cube): the kernel's share inside the tank
+// and in view of the point, over its share on the whole grid (so that an open support gives 1).
+template <int Dim>
+double visible_kernel_share(const TankGeometryOf<Dim>& geometry, const PeriodicBox<Dim>& box,
+                            const Kernel<Dim>& kernel, double support, const Vec<Dim>& point) {
+  constexpr int n = Dim == 2 ? 64 : 16;
   const double step = 2.0 * support / n;
   double seen = 0.0, all = 0.0;
   std::visit(
       [&](const auto& w) {
-        for (int i = 0; i < n; ++i) {
-          for (int j = 0; j < n; ++j) {
-            const Point2 offset(-support + (i + 0.5) * step, -support + (j + 0.5) * step);
-            const double weight = w.value(offset.norm());
-            if (weight <= 0.0) continue;
-            all += weight;
-            const Point2 q = probe + offset;
-            if (geometry.inside(box.wrap(q)) && !geometry.rib_between(probe, q)) seen += weight;
-          }
+        const int cells = Dim == 2 ? n * n : n * n * n;
+        for (int c = 0; c < cells; ++c) {
+          Vec<Dim> offset;
+          for (int d = 0, rest = c; d < Dim; ++d, rest /= n)
+            offset[d] = -support + (rest % n + 0.5) * step;
+          const double weight = w.value(offset.norm());
+          if (weight <= 0.0) continue;
+          all += weight;
+          const Vec<Dim> q = point + offset;
+          if (geometry.inside(box.wrap(q)) && !geometry.rib_between(point, q)) seen += weight;
         }
       },
       kernel);
@@ -658,67 +660,108 @@ double visible_kernel_share(const TankGeometry& geometry, const PeriodicBox<2>& 
 }
 }  // namespace
 
-PressureProbes::PressureProbes(const TankGeometry& geometry, const ModelParameters& model,
-                               const PeriodicBox<2>& box, std::vector<ProbeSpec> probes,
-                               double every, const std::filesystem::path& directory)
+template <int Dim>
+KernelSampler<Dim>::KernelSampler(const TankGeometryOf<Dim>& geometry, const ModelParameters& model,
+                                  const PeriodicBox<Dim>& box, std::vector<Vec<Dim>> points)
     : geometry_(geometry),
-      kernel_(make_kernel<2>(model.kernel, model.h)),
+      kernel_(make_kernel<Dim>(model.kernel, model.h)),
       support_(model.support()),
       box_(box),
-      probes_(std::move(probes)),
-      csv_(
-          directory / "probes.csv",
-          [&] {
-            std::string header = "t";
-            for (const auto& p : probes_) header += "," + p.name;
-            return header;
-          }(),
-          every) {
+      points_(std::move(points)) {
   cells_.set_periodic(box_);
-  for (const auto& p : probes_) {
-    share_.push_back(visible_kernel_share(geometry_, box_, kernel_, support_, p.position));
-    near_rib_.push_back(geometry_.distance_to_ribs(p.position) < support_);
+  for (const auto& x : points_) {
+    share_.push_back(visible_kernel_share<Dim>(geometry_, box_, kernel_, support_, x));
+    near_rib_.push_back(geometry_.distance_to_ribs(x) < support_);
   }
+}
+
+template <int Dim>
+void KernelSampler<Dim>::index(const ParticleSet<Dim>& fluid) {
+  if (fluid.size() > 0) cells_.build(fluid.position, support_);
+}
+
+template <int Dim>
+ProbeReading KernelSampler<Dim>::read(const ParticleSet<Dim>& fluid, std::size_t k) const {
+  ProbeReading reading;
+  if (fluid.size() == 0) return reading;
+  const double support2 = support_ * support_;
+  const Vec<Dim>& x = points_[k];
+  double sum_w = 0.0, sum_pw = 0.0;
+  std::visit(
+      [&](const auto& kernel) {
+        cells_.for_each_candidate(x, [&](Index b) {
+          const Vec<Dim> r = box_.displacement(fluid.position[b], x);
+          const double r2 = r.squaredNorm();
+          if (r2 >= support2) return;
+          if (near_rib_[k] && geometry_.rib_between(x, Vec<Dim>(x + r))) return;
+          const double w = kernel.value(std::sqrt(r2)) * fluid.mass[b] / fluid.density[b];
+          sum_w += w;
+          sum_pw += w * fluid.pressure[b];
+        });
+      },
+      kernel_);
+  reading.kernel_sum = sum_w;
+  reading.wet_fraction = share_[k] > 0.0 ? sum_w / share_[k] : 0.0;
+  reading.wet = reading.wet_fraction >= wet_threshold;
+  reading.pressure = reading.wet ? sum_pw / sum_w : 0.0;
+  return reading;
+}
+
+// ---------------------------------------------------------------- pressure probes
+
+namespace {
+template <int Dim>
+std::vector<Vec<Dim>> probe_points(const std::vector<ProbeSpec>& probes) {
+  std::vector<Vec<Dim>> out;
+  for (const auto& p : probes) out.push_back(p.template at<Dim>());
+  return out;
+}
+
+template <class Named>
+std::string csv_header(const std::vector<Named>& columns) {
+  std::string header = "t";
+  for (const auto& c : columns) header += "," + c.name;
+  return header;
+}
+
+template <class Named>
+std::vector<std::string> names_of(const std::vector<Named>& columns) {
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.push_back(c.name);
+  return names;
+}
+}  // namespace
+
+template <int Dim>
+BasicPressureProbes<Dim>::BasicPressureProbes(const TankGeometryOf<Dim>& geometry,
+                                              const ModelParameters& model,
+                                              const PeriodicBox<Dim>& box,
+                                              std::vector<ProbeSpec> probes, double every,
+                                              const std::filesystem::path& directory)
+    : probes_(std::move(probes)),
+      sampler_(geometry, model, box, probe_points<Dim>(probes_)),
+      csv_(directory / "probes.csv", csv_header(probes_), every) {
   wet_samples_.assign(probes_.size(), 0);
   peak_.assign(probes_.size(), 0.0);
   peak_time_.assign(probes_.size(), 0.0);
 }
 
-std::vector<ProbeReading> PressureProbes::read(const ParticleSet<2>& fluid) {
+template <int Dim>
+std::vector<ProbeReading> BasicPressureProbes<Dim>::read(const ParticleSet<Dim>& fluid) {
   std::vector<ProbeReading> out(probes_.size());
-  if (fluid.size() == 0) return out;
-  cells_.build(fluid.position, support_);
-  const double support2 = support_ * support_;
-  std::visit(
-      [&](const auto& kernel) {
-        for (std::size_t k = 0; k < probes_.size(); ++k) {
-          const Point2& x = probes_[k].position;
-          double sum_w = 0.0, sum_pw = 0.0;
-          cells_.for_each_candidate(x, [&](Index b) {
-            const Point2 r = box_.displacement(fluid.position[b], x);
-            const double r2 = r.squaredNorm();
-            if (r2 >= support2) return;
-            if (near_rib_[k] && geometry_.rib_between(x, x + r)) return;
-            const double w = kernel.value(std::sqrt(r2)) * fluid.mass[b] / fluid.density[b];
-            sum_w += w;
-            sum_pw += w * fluid.pressure[b];
-          });
-          ProbeReading& reading = out[k];
-          reading.kernel_sum = sum_w;
-          reading.wet_fraction = share_[k] > 0.0 ? sum_w / share_[k] : 0.0;
-          reading.wet = reading.wet_fraction >= wet_threshold;
-          reading.pressure = reading.wet ? sum_pw / sum_w : 0.0;
-        }
-      },
-      kernel_);
+  sampler_.index(fluid);
+  for (std::size_t k = 0; k < probes_.size(); ++k) out[k] = sampler_.read(fluid, k);
   return out;
 }
 
-void PressureProbes::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void BasicPressureProbes<Dim>::begin_phase(const PhaseSpec& phase,
+                                           const SimulationState<Dim>& state) {
   csv_.begin_phase(phase.record, state.time);
 }
 
-void PressureProbes::after_step(const SimulationState<2>& state, const Point2&) {
+template <int Dim>
+void BasicPressureProbes<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
   if (!csv_.due(state.time)) return;
   const std::vector<ProbeReading> readings = read(state.fluid);
   std::ostream& csv = csv_.row();
@@ -733,7 +776,8 @@ void PressureProbes::after_step(const SimulationState<2>& state, const Point2&) 
   ++samples_;
 }
 
-void PressureProbes::summarise(Json& summary) const {
+template <int Dim>
+void BasicPressureProbes<Dim>::summarise(Json& summary) const {
   Json probes = Json::object();
   for (std::size_t k = 0; k < probes_.size(); ++k) {
     probes[probes_[k].name] = {{"peak_pressure_pa", peak_[k]},
@@ -744,10 +788,9 @@ void PressureProbes::summarise(Json& summary) const {
   summary["probe_samples"] = samples_;
 }
 
-Json PressureProbes::save_state() const {
-  std::vector<std::string> names;
-  for (const auto& p : probes_) names.push_back(p.name);
-  Json saved = {{"names", names},
+template <int Dim>
+Json BasicPressureProbes<Dim>::save_state() const {
+  Json saved = {{"names", names_of(probes_)},
                 {"samples", samples_},
                 {"wet_samples", wet_samples_},
                 {"peak", peak_},
@@ -756,23 +799,144 @@ Json PressureProbes::save_state() const {
   return saved;
 }
 
-void PressureProbes::restore_state(const Json& saved) {
-  std::vector<std::string> names;
-  for (const auto& p : probes_) names.push_back(p.name);
-  // Other probes than the checkpoint's (e.g. added for the gust after a settle): their history
-  // starts here, in a fresh file.
-  if (saved.at("names").get<std::vector<std::string>>() != names) {
-    Json fresh = saved;
-    fresh["csv_bytes"] = 0;
-    csv_.restore(fresh);
-    return;
-  }
+namespace {
+// Other columns than the checkpoint's (e.g. probes added for the gust after a settle): their
+// history starts here, in a fresh file. Returns whether the saved state applies.
+bool restore_same_columns(const Json& saved, const std::vector<std::string>& names,
+                          PeriodicHistory& csv) {
+  if (saved.at("names").get<std::vector<std::string>>() == names) return true;
+  Json fresh = saved;
+  fresh["csv_bytes"] = 0;
+  csv.restore(fresh);
+  return false;
+}
+}  // namespace
+
+template <int Dim>
+void BasicPressureProbes<Dim>::restore_state(const Json& saved) {
+  if (!restore_same_columns(saved, names_of(probes_), csv_)) return;
   samples_ = saved.at("samples").get<std::uint64_t>();
   wet_samples_ = saved.at("wet_samples").get<std::vector<std::uint64_t>>();
   peak_ = doubles(saved, "peak");
   peak_time_ = doubles(saved, "peak_time");
   csv_.restore(saved);
 }
+
+// ---------------------------------------------------------------- water-height gauges
+
+namespace {
+template <int Dim>
+std::vector<Vec<Dim>> gauge_points(const TankGeometryOf<Dim>& geometry,
+                                   const std::vector<GaugeSpec>& gauges, double step,
+                                   std::size_t per_gauge) {
+  Vec<Dim> lower, upper;
+  geometry.bounds(lower, upper);
+  std::vector<Vec<Dim>> out;
+  for (const GaugeSpec& g : gauges) {
+    for (std::size_t k = 0; k < per_gauge; ++k) {
+      Vec<Dim> p = Vec<Dim>::Zero();
+      p.x() = g.x;
+      p.y() = lower.y() + (static_cast<double>(k) + 0.5) * step;
+      if constexpr (Dim == 3) p.z() = g.z;
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+template <int Dim>
+std::size_t gauge_point_count(const TankGeometryOf<Dim>& geometry, double step) {
+  Vec<Dim> lower, upper;
+  geometry.bounds(lower, upper);
+  return static_cast<std::size_t>(std::ceil((upper.y() - lower.y()) / step));
+}
+}  // namespace
+
+template <int Dim>
+HeightGauges<Dim>::HeightGauges(const TankGeometryOf<Dim>& geometry, const ModelParameters& model,
+                                const PeriodicBox<Dim>& box, std::vector<GaugeSpec> gauges,
+                                double every, const std::filesystem::path& directory)
+    : gauges_(std::move(gauges)),
+      step_(0.5 * model.dx),
+      points_per_gauge_(gauge_point_count<Dim>(geometry, step_)),
+      sampler_(geometry, model, box,
+               gauge_points<Dim>(geometry, gauges_, step_, points_per_gauge_)),
+      csv_(directory / "gauges.csv", csv_header(gauges_), every) {
+  peak_.assign(gauges_.size(), 0.0);
+  peak_time_.assign(gauges_.size(), 0.0);
+}
+
+template <int Dim>
+std::vector<double> HeightGauges<Dim>::read(const ParticleSet<Dim>& fluid) {
+  sampler_.index(fluid);
+  std::vector<double> heights(gauges_.size(), 0.0);
+  for (std::size_t g = 0; g < gauges_.size(); ++g) {
+    // Up from the floor to the first dry sample; between it and the last wet one the wet
+    // fraction is taken as linear.
+    double below_y = 0.0, below_f = 0.0;
+    for (std::size_t k = 0; k < points_per_gauge_; ++k) {
+      const double y = (static_cast<double>(k) + 0.5) * step_;
+      const double f = sampler_.read(fluid, g * points_per_gauge_ + k).wet_fraction;
+      if (f < KernelSampler<Dim>::wet_threshold) {
+        if (k > 0)
+          heights[g] = below_y + (y - below_y) * (below_f - KernelSampler<Dim>::wet_threshold) /
+                                     (below_f - f);
+        break;
+      }
+      below_y = y, below_f = f;
+      if (k + 1 == points_per_gauge_) heights[g] = y + 0.5 * step_;  // wet to the roof
+    }
+  }
+  return heights;
+}
+
+template <int Dim>
+void HeightGauges<Dim>::begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) {
+  csv_.begin_phase(phase.record, state.time);
+}
+
+template <int Dim>
+void HeightGauges<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
+  if (!csv_.due(state.time)) return;
+  const std::vector<double> heights = read(state.fluid);
+  std::ostream& csv = csv_.row();
+  csv << state.time;
+  for (std::size_t g = 0; g < heights.size(); ++g) {
+    csv << ',' << heights[g];
+    if (heights[g] > peak_[g]) peak_[g] = heights[g], peak_time_[g] = state.time;
+  }
+  csv_.end_row();
+}
+
+template <int Dim>
+void HeightGauges<Dim>::summarise(Json& summary) const {
+  Json gauges = Json::object();
+  for (std::size_t g = 0; g < gauges_.size(); ++g)
+    gauges[gauges_[g].name] = {{"peak_height_m", peak_[g]}, {"time_s", peak_time_[g]}};
+  summary["gauges"] = gauges;
+}
+
+template <int Dim>
+Json HeightGauges<Dim>::save_state() const {
+  Json saved = {{"names", names_of(gauges_)}, {"peak", peak_}, {"peak_time", peak_time_}};
+  csv_.save(saved);
+  return saved;
+}
+
+template <int Dim>
+void HeightGauges<Dim>::restore_state(const Json& saved) {
+  if (!restore_same_columns(saved, names_of(gauges_), csv_)) return;
+  peak_ = doubles(saved, "peak");
+  peak_time_ = doubles(saved, "peak_time");
+  csv_.restore(saved);
+}
+
+template class KernelSampler<2>;
+template class KernelSampler<3>;
+template class BasicPressureProbes<2>;
+template class BasicPressureProbes<3>;
+template class HeightGauges<2>;
+template class HeightGauges<3>;
 
 // ---------------------------------------------------------------- hydrostatic profile
 

@@ -213,8 +213,36 @@ namespace {
 
 // geometry of a 3-D case: the wing box (geometry3d.hpp), every dimension a key with the
 // 2-D wing tank's value where one applies.
+// The 3-D `box`: a rectangular tank with solid blocks standing in it (the MARIN dam break).
+TankGeometry3 parse_box_tank(ConfigNode node) {
+  const double length = node.required_number("length", Range::positive());
+  const double height = node.required_number("height", Range::positive());
+  const double width = node.required_number("width", Range::positive());
+  std::vector<SolidBlock> obstacles;
+  if (node.has("obstacles")) {
+    for (ConfigNode block : node.children("obstacles")) {
+      const auto lower = block.required_numbers("lower", 3);
+      const auto upper = block.required_numbers("upper", 3);
+      SolidBlock o{Point3(lower[0], lower[1], lower[2]), Point3(upper[0], upper[1], upper[2])};
+      if (!(o.upper.array() > o.lower.array()).all())
+        throw ConfigError(block.path() + "/upper",
+                          "expected upper > lower in all three coordinates");
+      if ((o.lower.array() < 0.0).any() || o.upper.x() > length || o.upper.y() > height ||
+          o.upper.z() > width)
+        throw ConfigError(block.path(), "an obstacle must lie inside the tank");
+      block.finish();
+      obstacles.push_back(o);
+    }
+  }
+  TankGeometry3 g = make_box_tank(length, height, width, std::move(obstacles));
+  node.derived("volume", g.volume());
+  node.finish();
+  return g;
+}
+
 TankGeometry3 parse_wing_box(ConfigNode node, std::string& type, bool& spar_pressures) {
-  type = node.choice("type", "wing_box", {"wing_box"});
+  type = node.choice("type", "wing_box", {"wing_box", "box"});
+  if (type == "box") return parse_box_tank(node);
   WingBoxSpec box;
   box.span = node.number("span", box.span, Range::positive());
   box.root_height = node.number("root_height", box.root_height, Range::positive());
@@ -338,6 +366,48 @@ ExperimentSpec parse_experiment(ConfigNode& validation, const CaseSpec& spec) {
   return e;
 }
 
+// validation.experiment, for the metric gauge_experiment.
+GaugeExperimentSpec parse_gauge_experiment(ConfigNode& validation, const CaseSpec& spec) {
+  ConfigNode node = validation.child("experiment");
+  GaugeExperimentSpec e;
+  e.source = node.required_text("source");
+  e.length_scale = node.required_number("length_scale", Range::positive());
+  e.t = node.required_numbers("t", 0, Range::non_negative());
+  if (e.t.empty()) throw ConfigError(node.path() + "/t", "expected at least one time");
+  for (std::size_t k = 1; k < e.t.size(); ++k) {
+    if (e.t[k] <= e.t[k - 1]) throw ConfigError(node.path() + "/t", "expected increasing times");
+  }
+  for (ConfigNode gauge : node.children("gauges")) {
+    const std::string name = gauge.required_text("name");
+    bool found = false;
+    for (const auto& g : spec.output.gauges) found = found || g.name == name;
+    if (!found)
+      throw ConfigError(gauge.path() + "/name", "no output.gauges gauge is named \"" + name + "\"");
+    e.heights.emplace_back(name, gauge.required_numbers("height", e.t.size(), Range::any()));
+    gauge.finish();
+  }
+  if (e.heights.empty())
+    throw ConfigError(node.path() + "/gauges", "expected at least one measured gauge");
+  if (node.has("probe_mean")) {
+    ConfigNode mean = node.child("probe_mean");
+    e.mean_probe = mean.required_text("probe");
+    bool found = false;
+    for (const auto& p : spec.output.probes) found = found || p.name == e.mean_probe;
+    if (!found)
+      throw ConfigError(mean.path() + "/probe",
+                        "no output.probes point is named \"" + e.mean_probe + "\"");
+    e.mean_window = mean.required_numbers("window", 2, Range::non_negative());
+    if (e.mean_window[1] <= e.mean_window[0])
+      throw ConfigError(mean.path() + "/window", "expected [start, end], start < end");
+    e.mean_pressure = mean.required_number("mean", Range::positive());
+    mean.finish();
+  } else {
+    node.raw("probe_mean");
+  }
+  node.finish();
+  return e;
+}
+
 // validation.expect: "finish", or {"guard_stop": quantity, "phase": name, "after": t}.
 ExpectedOutcome parse_expected_outcome(ConfigNode& validation, const CaseSpec& spec) {
   ExpectedOutcome expect;
@@ -408,34 +478,57 @@ void parse_initial_velocity(ConfigNode node, CaseSpec& spec) {
   spec.fill.taylor_green = field;
 }
 
+// A probe's or gauge's name heads its CSV column: unique, not "t", nothing that breaks a CSV.
+template <class Named>
+void check_column_name(ConfigNode& point, const std::string& name, const std::vector<Named>& taken,
+                       const char* what) {
+  if (name.empty() || name == "t" || name.find_first_of(",\"\n\r") != std::string::npos) {
+    throw ConfigError(point.path() + "/name",
+                      std::string("a ") + what +
+                          "'s name heads its CSV column: not empty, not \"t\", "
+                          "no commas, quotes or line breaks");
+  }
+  for (const auto& other : taken) {
+    if (other.name == name)
+      throw ConfigError(point.path() + "/name", std::string("a second ") + what + " named " + name);
+  }
+}
+
+template <int Dim>
+std::string point_text(const Vec<Dim>& p) {
+  char where[96];
+  if constexpr (Dim == 2) {
+    std::snprintf(where, sizeof where, "(%g, %g)", p.x(), p.y());
+  } else {
+    std::snprintf(where, sizeof where, "(%g, %g, %g)", p.x(), p.y(), p.z());
+  }
+  return where;
+}
+
 // Pressure probes: named points inside the tank. A sensor is flush-mounted in a wall, so a probe
 // may sit on a wall or up to dx/2 past it (its kernel then sees the fluid side only); farther out
 // it would be inside the wall or outside the tank. A rib is a plate with fluid on both faces: a
 // probe on its line would not say which face it measures.
+template <int Dim>
 void parse_probes(ConfigNode node, CaseSpec& spec) {
   spec.output.probes_every = node.number("every", 0.001, Range::positive());
   const double tolerance = 0.5 * spec.model.dx;
+  const TankGeometryOf<Dim>& g = tank_geometry<Dim>(spec);
   for (ConfigNode point : node.children("points")) {
     ProbeSpec probe;
     probe.name = point.required_text("name");
-    if (probe.name.empty() || probe.name == "t" ||
-        probe.name.find_first_of(",\"\n\r") != std::string::npos) {
-      throw ConfigError(point.path() + "/name",
-                        "a probe's name heads its probes.csv column: not empty, not \"t\", "
-                        "no commas, quotes or line breaks");
-    }
-    for (const auto& other : spec.output.probes) {
-      if (other.name == probe.name)
-        throw ConfigError(point.path() + "/name", "a second probe named " + probe.name);
-    }
-    // Along a periodic axis any x names a point of the period.
-    probe.position =
-        periodic_box(spec).wrap(Point2(point.required_number("x"), point.required_number("y")));
-    const TankGeometry& g = spec.geometry;
-    const double wall = g.distance_to_walls(probe.position);
-    char where[64];
-    std::snprintf(where, sizeof where, "(%g, %g)", probe.position.x(), probe.position.y());
-    if (!g.inside(probe.position) && wall > tolerance) {
+    check_column_name(point, probe.name, spec.output.probes, "probe");
+    Vec<Dim> x;
+    x.x() = point.required_number("x");
+    x.y() = point.required_number("y");
+    if constexpr (Dim == 3) x.z() = point.required_number("z");
+    // Along a periodic axis any coordinate names a point of the period.
+    x = periodic_box<Dim>(spec).wrap(x);
+    probe.position = Point2(x.x(), x.y());
+    if constexpr (Dim == 3) probe.z = x.z();
+    const double wall = g.distance_to_walls(x);
+    const std::string where = point_text<Dim>(x);
+    if (!g.inside(x) && wall > tolerance) {
       throw ConfigError(point.path(), std::string("probe ") + probe.name + " at " + where +
                                           " lies inside a wall or outside the tank (" +
                                           std::to_string(wall) +
@@ -443,17 +536,50 @@ void parse_probes(ConfigNode node, CaseSpec& spec) {
                                           "dx/2 = " +
                                           std::to_string(tolerance) + " m past it)");
     }
-    if (g.distance_to_ribs(probe.position) < 1e-3 * spec.model.dx) {
+    if (g.distance_to_ribs(x) < 1e-3 * spec.model.dx) {
       throw ConfigError(point.path(), std::string("probe ") + probe.name + " at " + where +
                                           " lies on a rib: move it off the rib's line, to the "
                                           "face it measures");
     }
-    point.derived("wall_distance", g.inside(probe.position) ? wall : -wall);
+    point.derived("wall_distance", g.inside(x) ? wall : -wall);
     point.finish();
     spec.output.probes.push_back(probe);
   }
   if (spec.output.probes.empty())
     throw ConfigError(node.path() + "/points", "expected at least one probe");
+  node.finish();
+}
+
+// Water-height gauges: named vertical lines at x (and z in 3-D) inside the tank's plan, off
+// the ribs' lines and clear of obstacles.
+template <int Dim>
+void parse_gauges(ConfigNode node, CaseSpec& spec) {
+  spec.output.gauges_every = node.number("every", 0.01, Range::positive());
+  const TankGeometryOf<Dim>& g = tank_geometry<Dim>(spec);
+  Vec<Dim> lower, upper;
+  g.bounds(lower, upper);
+  for (ConfigNode point : node.children("points")) {
+    GaugeSpec gauge;
+    gauge.name = point.required_text("name");
+    check_column_name(point, gauge.name, spec.output.gauges, "gauge");
+    gauge.x = point.required_number("x");
+    if constexpr (Dim == 3) gauge.z = point.required_number("z");
+    // The gauge's foot, half a spacing above the floor, must be in the fluid's room.
+    Vec<Dim> foot = lower;
+    foot.x() = gauge.x;
+    foot.y() = lower.y() + 0.5 * spec.model.dx;
+    if constexpr (Dim == 3) foot.z() = gauge.z;
+    if (!g.inside(periodic_box<Dim>(spec).wrap(foot))) {
+      throw ConfigError(point.path(), "gauge " + gauge.name + " at " + point_text<Dim>(foot) +
+                                          " does not stand on the tank's floor inside the tank");
+    }
+    if (g.distance_to_ribs(foot) < 1e-3 * spec.model.dx)
+      throw ConfigError(point.path(), "gauge " + gauge.name + " lies on a rib");
+    point.finish();
+    spec.output.gauges.push_back(gauge);
+  }
+  if (spec.output.gauges.empty())
+    throw ConfigError(node.path() + "/points", "expected at least one gauge");
   node.finish();
 }
 
@@ -482,22 +608,50 @@ void parse_fill_3d(ConfigNode fill, const Point2& up2, CaseSpec& spec) {
   spec.fill.clearance =
       fill.number("wall_clearance_over_dx", 0.5, Range::closed(0.0, 5.0)) * spec.model.dx;
   for (const char* key :
-       {"blocks", "surface_slope", "surface_mode_amplitude", "lattice", "initial_velocity"}) {
+       {"surface_slope", "surface_mode_amplitude", "lattice", "initial_velocity"}) {
     if (fill.has(key))
       throw ConfigError(fill.path() + "/" + key, "is not available in a 3-D case (dimension 3)");
   }
-  spec.fill.fraction = fill.required_number("fraction", Range{0.0, 1.0, true, false});
+  if (fill.has("fraction") == fill.has("blocks"))
+    throw ConfigError(fill.path(), "expected exactly one of \"fraction\" or \"blocks\"");
   const Point3 up(up2.x(), up2.y(), 0.0);
   Point3 lower, upper;
   spec.geometry3.bounds(lower, upper);
+  auto corners = [](const Point3& a, const Point3& b) {
+    std::array<Point3, 8> out;
+    for (int k = 0; k < 8; ++k)
+      out[k] = Point3((k & 1) ? b.x() : a.x(), (k & 2) ? b.y() : a.y(), (k & 4) ? b.z() : a.z());
+    return out;
+  };
   double low = std::numeric_limits<double>::infinity();
-  for (int corner = 0; corner < 8; ++corner) {
-    const Point3 p((corner & 1) ? upper.x() : lower.x(), (corner & 2) ? upper.y() : lower.y(),
-                   (corner & 4) ? upper.z() : lower.z());
-    low = std::min(low, up.dot(p));
+  for (const Point3& p : corners(lower, upper)) low = std::min(low, up.dot(p));
+  if (fill.has("fraction")) {
+    if (!spec.geometry3.box.obstacles.empty())
+      throw ConfigError(fill.path() + "/fraction",
+                        "a tank with obstacles is filled by blocks (fill.blocks), not a fraction");
+    spec.fill.fraction = fill.required_number("fraction", Range{0.0, 1.0, true, false});
+    spec.fluid_height =
+        std::min(fill_level(spec.geometry3, up, *spec.fill.fraction) - low, upper.y() - lower.y());
+  } else {
+    double top = -std::numeric_limits<double>::infinity(), bottom = -top;
+    for (ConfigNode block : fill.children("blocks")) {
+      const auto a = block.required_numbers("lower", 3);
+      const auto b = block.required_numbers("upper", 3);
+      const Block3 box{Point3(a[0], a[1], a[2]), Point3(b[0], b[1], b[2])};
+      if (!(box.upper.array() > box.lower.array()).all())
+        throw ConfigError(block.path() + "/upper",
+                          "expected upper > lower in all three coordinates");
+      block.finish();
+      spec.fill.blocks3.push_back(box);
+      for (const Point3& p : corners(box.lower, box.upper)) {
+        top = std::max(top, up.dot(p));
+        bottom = std::min(bottom, up.dot(p));
+      }
+    }
+    if (spec.fill.blocks3.empty())
+      throw ConfigError(fill.path() + "/blocks", "expected at least one block");
+    spec.fluid_height = top - std::max(bottom, low);
   }
-  spec.fluid_height =
-      std::min(fill_level(spec.geometry3, up, *spec.fill.fraction) - low, upper.y() - lower.y());
   fill.finish();
 }
 
@@ -751,6 +905,9 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     const std::string wall_model =
         walls.choice("model", "lennard_jones", {"lennard_jones", "adami"});
     spec.model.wall_model = wall_model == "adami" ? WallModel::adami : WallModel::lennard_jones;
+    if (spec.model.wall_model != WallModel::adami && !spec.geometry3.box.obstacles.empty())
+      throw ConfigError(walls.path() + "/model",
+                        "obstacles are walls of Adami dummy particles: needs \"adami\"");
     // Wall particles closer than r0 make the repulsive potential smooth along the wall, so fluid
     // sliding along it is not kicked by the bumps between wall particles.
     spec.wall_spacing =
@@ -838,17 +995,27 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       output.raw("analytic_check");
     }
     // Not yet written for 3-D: refused by name rather than silently left out.
-    if (spec.dimension == 3) {
-      for (const char* key : {"front", "probes"}) {
-        if (output.has(key))
-          throw ConfigError(output.path() + "/" + key,
-                            "is not available in a 3-D case yet (dimension 3)");
-      }
+    if (spec.dimension == 3 && output.has("front")) {
+      throw ConfigError(output.path() + "/front",
+                        "is not available in a 3-D case yet (dimension 3): use output.gauges");
     }
     if (output.has("probes")) {
-      parse_probes(output.child("probes"), spec);
+      if (spec.dimension == 3) {
+        parse_probes<3>(output.child("probes"), spec);
+      } else {
+        parse_probes<2>(output.child("probes"), spec);
+      }
     } else {
       output.raw("probes");
+    }
+    if (output.has("gauges")) {
+      if (spec.dimension == 3) {
+        parse_gauges<3>(output.child("gauges"), spec);
+      } else {
+        parse_gauges<2>(output.child("gauges"), spec);
+      }
+    } else {
+      output.raw("gauges");
     }
     {
       ConfigNode checkpoint = output.child("checkpoint");
@@ -866,13 +1033,14 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
         v.choice("metric", "stability",
                  {"hydrostatic_profile", "full_compartment", "sloshing_period", "sloshing_damping",
                   "free_fall", "poiseuille", "taylor_green", "still_water", "stability",
-                  "dam_break_experiment", "two_d_consistency"});
+                  "dam_break_experiment", "gauge_experiment", "two_d_consistency"});
     if (spec.dimension == 3 && spec.validation.metric != "hydrostatic_profile" &&
         spec.validation.metric != "full_compartment" && spec.validation.metric != "stability" &&
-        spec.validation.metric != "two_d_consistency") {
+        spec.validation.metric != "two_d_consistency" &&
+        spec.validation.metric != "gauge_experiment") {
       throw ConfigError(v.path() + "/metric",
                         "a 3-D case can be validated by hydrostatic_profile, full_compartment, "
-                        "two_d_consistency or stability (got \"" +
+                        "gauge_experiment, two_d_consistency or stability (got \"" +
                             spec.validation.metric + "\")");
     }
     if (spec.validation.metric == "two_d_consistency" &&
@@ -915,6 +1083,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     }
     if (spec.validation.metric == "dam_break_experiment") {
       spec.validation.experiment = parse_experiment(v, spec);
+    } else if (spec.validation.metric == "gauge_experiment") {
+      spec.validation.gauge_experiment = parse_gauge_experiment(v, spec);
     }
     v.finish();
   } else {

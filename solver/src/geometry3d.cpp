@@ -287,6 +287,15 @@ TankGeometry3 make_wing_box(const WingBoxSpec& spec) {
   }
   require(!spec.periodic_chord || spec.root_chord == spec.tip_chord, "periodic_chord",
           "needs root_chord == tip_chord (the period)");
+  for (const SolidBlock& o : spec.obstacles) {
+    require((o.upper.array() > o.lower.array()).all(), "obstacles",
+            "need upper > lower on every axis");
+    require(o.lower.x() >= 0.0 && o.upper.x() <= spec.span && o.lower.y() >= 0.0 &&
+                o.lower.z() >= 0.0 &&
+                o.upper.y() <= std::min(spec.height_at(o.lower.x()), spec.height_at(o.upper.x())) &&
+                o.upper.z() <= std::min(spec.chord_at(o.lower.x()), spec.chord_at(o.upper.x())),
+            "obstacles", "must lie inside the box");
+  }
   TankGeometry3 g;
   g.box = spec;
   const int compartments = spec.rib_count + 1;
@@ -295,12 +304,32 @@ TankGeometry3 make_wing_box(const WingBoxSpec& spec) {
   return g;
 }
 
+TankGeometry3 make_box_tank(double length, double height, double width,
+                            std::vector<SolidBlock> obstacles) {
+  WingBoxSpec spec;
+  spec.span = length;
+  spec.root_height = spec.tip_height = height;
+  spec.root_chord = spec.tip_chord = width;
+  spec.rib_count = 0;
+  spec.ribs_with_holes = 0;
+  spec.obstacles = std::move(obstacles);
+  return make_wing_box(spec);
+}
+
 double TankGeometry3::volume() const {
-  return section_volume(box, 0.0, box.span);
+  double v = section_volume(box, 0.0, box.span);
+  for (const SolidBlock& o : box.obstacles) v -= o.volume();
+  return v;
 }
 
 double TankGeometry3::compartment_volume(std::size_t c) const {
-  return section_volume(box, stations[c], stations[c + 1]);
+  const double x0 = stations[c], x1 = stations[c + 1];
+  double v = section_volume(box, x0, x1);
+  for (const SolidBlock& o : box.obstacles) {
+    const double overlap = std::min(x1, o.upper.x()) - std::max(x0, o.lower.x());
+    if (overlap > 0.0) v -= o.volume() * overlap / (o.upper.x() - o.lower.x());
+  }
+  return v;
 }
 
 double TankGeometry3::compartment_skin_area(std::size_t c) const {
@@ -311,7 +340,47 @@ double TankGeometry3::compartment_skin_area(std::size_t c) const {
 bool TankGeometry3::inside(const Point3& p) const {
   if (!(p.x() > 0.0 && p.x() < box.span && p.y() > 0.0 && p.y() < box.height_at(p.x())))
     return false;
-  return box.periodic_chord || (p.z() > 0.0 && p.z() < box.chord_at(p.x()));
+  if (!box.periodic_chord && !(p.z() > 0.0 && p.z() < box.chord_at(p.x()))) return false;
+  for (const SolidBlock& o : box.obstacles) {
+    if (o.contains(p)) return false;
+  }
+  return true;
+}
+
+double TankGeometry3::distance_to_obstacles(const Point3& p) const {
+  double d = infinity;
+  for (const SolidBlock& o : box.obstacles) {
+    if (o.contains(p)) {
+      d = std::min(d, (p - o.lower).cwiseMin(o.upper - p).minCoeff());
+    } else {
+      d = std::min(d, (o.lower - p).cwiseMax(p - o.upper).cwiseMax(0.0).norm());
+    }
+  }
+  return d;
+}
+
+bool TankGeometry3::obstacle_depth(const Point3& p, Point3& outward_normal, double& depth) const {
+  Point3 lower, upper;
+  bounds(lower, upper);
+  for (const SolidBlock& o : box.obstacles) {
+    if (!o.contains(p)) continue;
+    depth = infinity;
+    for (int axis = 0; axis < 3; ++axis) {
+      // A face on the tank's own wall (the floor under a block standing on it) holds no fluid.
+      const bool low_exposed = o.lower[axis] > lower[axis] + 1e-12;
+      const bool high_exposed = o.upper[axis] < upper[axis] - 1e-12;
+      if (low_exposed && p[axis] - o.lower[axis] < depth) {
+        depth = p[axis] - o.lower[axis];
+        outward_normal = -Point3::Unit(axis);
+      }
+      if (high_exposed && o.upper[axis] - p[axis] < depth) {
+        depth = o.upper[axis] - p[axis];
+        outward_normal = Point3::Unit(axis);
+      }
+    }
+    return true;
+  }
+  return false;
 }
 
 BoxFace TankGeometry3::nearest_face(const Point3& p, Point3& inward_normal,
@@ -339,7 +408,7 @@ double TankGeometry3::distance_to_walls(const Point3& p) const {
   Point3 normal;
   double d = infinity;
   nearest_face(p, normal, d);
-  return std::min(d, distance_to_ribs(p));
+  return std::min({d, distance_to_ribs(p), distance_to_obstacles(p)});
 }
 
 double TankGeometry3::distance_to_ribs(const Point3& p) const {

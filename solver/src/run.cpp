@@ -82,6 +82,28 @@ SceneInfo describe_scene_3d(const CaseSpec& spec) {
     s.wall_face_normals.push_back(
         (corners[1] - corners[0]).cross(corners[3] - corners[0]).normalized());
   }
+  // Obstacles: their edges, and their faces with the normal toward the fluid (outward), so
+  // that the faces seen from the camera are drawn as the tank's far faces are.
+  for (const SolidBlock& o : box.obstacles) {
+    auto corner = [&](int k) {
+      return Eigen::Vector3d((k & 1) ? o.upper.x() : o.lower.x(),
+                             (k & 2) ? o.upper.y() : o.lower.y(),
+                             (k & 4) ? o.upper.z() : o.lower.z());
+    };
+    for (int k = 0; k < 8; ++k) {
+      for (const int bit : {1, 2, 4}) {
+        if (!(k & bit)) s.wall_polylines.push_back({corner(k), corner(k | bit)});
+      }
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      const int u = 1 << ((axis + 1) % 3), v = 1 << ((axis + 2) % 3), a = 1 << axis;
+      for (const int side : {0, a}) {
+        s.wall_faces.push_back(
+            {corner(side), corner(side | u), corner(side | u | v), corner(side | v)});
+        s.wall_face_normals.push_back((side ? 1.0 : -1.0) * Eigen::Vector3d::Unit(axis));
+      }
+    }
+  }
   for (std::size_t c = 0; c < g.compartment_count(); ++c) {
     CompartmentInfo info;
     info.name = g.compartment_names[c];
@@ -770,16 +792,20 @@ void attach_case_analyzers(BasicTankRun<Dim>& run, const std::filesystem::path& 
   if (out.extremes_every > 0.0) {
     run.add_analyzer(std::make_unique<ExtremesTracker<Dim>>(out.extremes_every, directory));
   }
-  // 2-D only so far (a 3-D case refuses these keys at parse).
+  // 2-D only so far (a 3-D case refuses the key at parse).
   if constexpr (Dim == 2) {
     if (out.front_every > 0.0) {
       run.add_analyzer(
           std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
     }
-    if (!out.probes.empty()) {
-      run.add_analyzer(std::make_unique<PressureProbes>(
-          spec.geometry, spec.model, periodic_box(spec), out.probes, out.probes_every, directory));
-    }
+  }
+  if (!out.probes.empty()) {
+    run.add_analyzer(std::make_unique<BasicPressureProbes<Dim>>(
+        geometry, spec.model, periodic_box<Dim>(spec), out.probes, out.probes_every, directory));
+  }
+  if (!out.gauges.empty()) {
+    run.add_analyzer(std::make_unique<HeightGauges<Dim>>(
+        geometry, spec.model, periodic_box<Dim>(spec), out.gauges, out.gauges_every, directory));
   }
   if (out.profile_bins > 0) {
     run.add_analyzer(std::make_unique<PressureProfile<Dim>>(

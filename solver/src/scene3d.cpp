@@ -168,6 +168,11 @@ void place_boundary_particles(const TankGeometry3& geometry, double dx, double t
   const long nz = static_cast<long>(std::ceil((upper.z() - lower.z()) / dx - 1e-9));
   // Along a periodic chord the layers span the period once: the lattice continues across it.
   const long margin_z = box.periodic_chord ? 0 : margin;
+  auto add_dummy = [&](const Point3& p, const Point3& normal, int segment) {
+    const std::size_t w = add_wall_particle(walls, p, normal, segment, ParticleKind::boundary);
+    walls.mass[w] = rho0 * dx * dx * dx;
+    walls.density[w] = rho0;
+  };
   for (long k = -margin_z; k < nz + margin_z; ++k) {
     for (long j = -margin; j < ny + margin; ++j) {
       for (long i = -margin; i < nx + margin; ++i) {
@@ -175,15 +180,18 @@ void place_boundary_particles(const TankGeometry3& geometry, double dx, double t
         if (geometry.inside(p)) continue;
         Point3 normal;
         double distance = 0.0;
+        if (geometry.obstacle_depth(p, normal, distance)) {
+          if (distance > thickness) continue;
+          add_dummy(p, normal, -1);
+          continue;
+        }
         const BoxFace face = geometry.nearest_face(p, normal, distance);
         if (distance > thickness) continue;
         // Beyond the root or tip a skin particle belongs to the end compartment, as in 2-D.
         const int c = geometry.compartment_of(Point3(
             std::clamp(p.x(), geometry.stations.front(), geometry.stations.back()), p.y(), p.z()));
         const int segment = c >= 0 ? face_segment(face, c, n, spars) : -1;
-        const std::size_t w = add_wall_particle(walls, p, normal, segment, ParticleKind::boundary);
-        walls.mass[w] = rho0 * dx * dx * dx;
-        walls.density[w] = rho0;
+        add_dummy(p, normal, segment);
       }
     }
   }
@@ -207,18 +215,27 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
     throw std::invalid_argument(std::string("3-D fill: ") + key +
                                 " is not supported in 3-D (fill fractions only)");
   };
-  if (!spec.blocks.empty()) refuse("fill.blocks");
+  if (!spec.blocks.empty()) refuse("fill.blocks of two coordinates");
   if (spec.surface_slope != 0.0) refuse("fill.surface_slope");
   if (spec.surface_mode != 0.0) refuse("fill.surface_mode_amplitude");
   if (spec.compressed_lattice) refuse("fill.lattice \"compressed\"");
   if (spec.taylor_green) refuse("fill.initial_velocity");
-  if (!spec.fraction) throw std::invalid_argument("3-D fill: fill.fraction is required");
+  if (spec.fraction.has_value() == !spec.blocks3.empty())
+    throw std::invalid_argument("3-D fill: expected exactly one of fill.fraction or fill.blocks");
   if (!(spec.dx > 0.0)) throw std::invalid_argument("3-D fill: resolution dx must be positive");
   if (!(gravity_up.norm() > 0.0)) throw std::invalid_argument("3-D fill: up must not be zero");
   const double dx = spec.dx;
   require_whole_period(geometry, dx, "3-D fill");
   const Point3 up = gravity_up.normalized();
-  const double level = fill_level(geometry, up, *spec.fraction);
+  const double level = spec.fraction ? fill_level(geometry, up, *spec.fraction)
+                                     : std::numeric_limits<double>::infinity();
+  auto in_blocks = [&](const Point3& p) {
+    if (spec.fraction) return true;
+    for (const Block3& b : spec.blocks3) {
+      if ((p.array() >= b.lower.array()).all() && (p.array() <= b.upper.array()).all()) return true;
+    }
+    return false;
+  };
   Point3 lower, upper;
   geometry.bounds(lower, upper);
   const long nx = static_cast<long>(std::ceil((upper.x() - lower.x()) / dx - 1e-9));
@@ -229,7 +246,7 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
     for (long j = 0; j < ny; ++j) {
       for (long i = 0; i < nx; ++i) {
         const Point3 p = lower + dx * Point3(i + 0.5, j + 0.5, k + 0.5);
-        if (up.dot(p) > level || !geometry.inside(p)) continue;
+        if (up.dot(p) > level || !in_blocks(p) || !geometry.inside(p)) continue;
         if (geometry.distance_to_walls(p) < spec.clearance * (1.0 - 1e-9)) continue;
         points.push_back(p);
       }
@@ -239,7 +256,7 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
   result.particles = points.size();
   if (points.empty()) return result;
   const auto [bottom, top] = extent_along(points, up);
-  // As in 2-D: the free surface sits at most half a spacing above the top row.
+  // As in 2-D: the free surface sits (at most, for a fraction) half a spacing above the top row.
   const double surface = std::min(level, top + 0.5 * dx);
   result.level = surface;
   result.fluid_height = surface - (bottom - 0.5 * dx);

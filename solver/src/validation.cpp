@@ -372,6 +372,54 @@ ValidationOutcome compare_peak_loads(const Json& summary_3d, const Json& summary
   return out;
 }
 
+namespace {
+// x(t) from samples (ts, xs) by linear interpolation; NaN outside them.
+double interpolate_at(const std::vector<double>& ts, const std::vector<double>& xs, double t) {
+  if (ts.size() < 2 || t < ts.front() || t > ts.back()) return kNaN;
+  const auto upper = std::lower_bound(ts.begin(), ts.end(), t);
+  const std::size_t j = std::max<std::size_t>(1, static_cast<std::size_t>(upper - ts.begin()));
+  const double w = (t - ts[j - 1]) / (ts[j] - ts[j - 1]);
+  return xs[j - 1] + w * (xs[j] - xs[j - 1]);
+}
+}  // namespace
+
+GaugeComparison compare_gauges(const GaugeExperimentSpec& e, const std::vector<double>& run_t,
+                               const std::vector<std::vector<double>>& run_heights,
+                               const std::vector<double>& probe_t,
+                               const std::vector<double>& probe_p) {
+  GaugeComparison out;
+  for (std::size_t g = 0; g < e.heights.size(); ++g) {
+    double squares = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < e.t.size(); ++k) {
+      const double h = interpolate_at(run_t, run_heights[g], e.t[k]);
+      if (std::isnan(h)) continue;
+      squares += (h - e.heights[g].second[k]) * (h - e.heights[g].second[k]);
+      ++n;
+    }
+    out.times = std::max(out.times, n);
+    // No sample at all (a run that stopped at once) is a failure, not a zero error.
+    const double rms = n > 0 ? std::sqrt(squares / n) / e.length_scale : kNaN;
+    out.rms.emplace_back(e.heights[g].first, rms);
+    out.error = std::isnan(rms) ? rms : std::max(out.error, rms);
+  }
+  if (!e.mean_probe.empty()) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < probe_t.size(); ++k) {
+      if (probe_t[k] < e.mean_window[0] || probe_t[k] > e.mean_window[1]) continue;
+      sum += probe_p[k];
+      ++n;
+    }
+    out.run_mean = n > 0 ? sum / n : kNaN;
+    out.mean_error = std::abs(out.run_mean - e.mean_pressure) / e.mean_pressure;
+    out.error = std::isnan(out.mean_error) || std::isnan(out.error)
+                    ? kNaN
+                    : std::max(out.error, out.mean_error);
+  }
+  return out;
+}
+
 ExperimentComparison compare_with_experiment(const ExperimentSpec& e, double rho0, double gravity,
                                              const std::vector<double>& front_t,
                                              const std::vector<double>& front_x,
@@ -383,13 +431,8 @@ ExperimentComparison compare_with_experiment(const ExperimentSpec& e, double rho
   // The run's front at each measured time, linearly interpolated between samples.
   double worst = 0.0;
   for (std::size_t k = 0; k < e.front_t.size(); ++k) {
-    const double t = e.front_t[k] * time_scale;
-    if (front_t.size() < 2 || t < front_t.front() || t > front_t.back()) continue;
-    const auto upper = std::lower_bound(front_t.begin(), front_t.end(), t);
-    const std::size_t j =
-        std::max<std::size_t>(1, static_cast<std::size_t>(upper - front_t.begin()));
-    const double w = (t - front_t[j - 1]) / (front_t[j] - front_t[j - 1]);
-    const double x = front_x[j - 1] + w * (front_x[j] - front_x[j - 1]);
+    const double x = interpolate_at(front_t, front_x, e.front_t[k] * time_scale);
+    if (std::isnan(x)) continue;
     worst = std::max(worst, std::abs((x - e.origin_x) / H - e.front_x[k]));
     ++out.front_points;
   }
@@ -468,14 +511,42 @@ void stability_outcome(const BasicTankRun<Dim>& run, ValidationOutcome& out) {
 
 }  // namespace
 
+namespace {
+// metric gauge_experiment, in 2-D and 3-D: gauges.csv (and probes.csv) against the experiment.
+void gauge_experiment_outcome(const CaseSpec& spec, const std::filesystem::path& directory,
+                              ValidationOutcome& out) {
+  const GaugeExperimentSpec& e = spec.validation.gauge_experiment;
+  std::vector<std::string> names = {"t"};
+  for (const auto& [name, heights] : e.heights) names.push_back(name);
+  auto columns = read_columns(directory / "gauges.csv", names);
+  const std::vector<double> run_t = std::move(columns[0]);
+  columns.erase(columns.begin());
+  std::vector<std::vector<double>> probe(2);
+  if (!e.mean_probe.empty()) probe = read_columns(directory / "probes.csv", {"t", e.mean_probe});
+  const GaugeComparison c = compare_gauges(e, run_t, columns, probe[0], probe[1]);
+  out.error = c.error;
+  out.detail = format("RMS |h - h_exp| / %.3g m over %g measured times:", e.length_scale,
+                      static_cast<double>(c.times));
+  for (const auto& [name, rms] : c.rms) out.detail += " " + name + format(" %.4f", rms);
+  if (!e.mean_probe.empty()) {
+    out.detail +=
+        "; " + e.mean_probe +
+        format(" mean over %.2f to %.2f s", e.mean_window[0], e.mean_window[1]) +
+        format(" %.0f Pa against %.0f Pa (%.4f)", c.run_mean, e.mean_pressure, c.mean_error);
+  }
+}
+}  // namespace
+
 ValidationOutcome evaluate_validation(const std::string& metric, const TankRun3& run,
-                                      const std::filesystem::path& /*directory*/) {
+                                      const std::filesystem::path& directory) {
   const Json summary = run.summary();
   ValidationOutcome out = outcome_basics(run, summary);
   if (metric == "hydrostatic_profile") {
     profile_outcome(run, out);
   } else if (metric == "full_compartment") {
     full_compartment_outcome(summary, out);
+  } else if (metric == "gauge_experiment") {
+    gauge_experiment_outcome(run.spec(), directory, out);
   } else if (metric == "stability") {
     stability_outcome(run, out);
   } else {
@@ -610,6 +681,8 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     out.detail += format(" against the median %.3f (band %.3g to %.3g, ", e.impact_median,
                          e.impact_low, e.impact_high);
     out.detail += c.peak_in_band ? "inside)" : "outside)";
+  } else if (metric == "gauge_experiment") {
+    gauge_experiment_outcome(spec, directory, out);
   } else if (metric == "taylor_green") {
     // energy.csv's t is the phase time: each phase's samples start at the durations before it.
     std::vector<double> t, kinetic;

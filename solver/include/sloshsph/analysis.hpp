@@ -286,45 +286,94 @@ struct ProbeReading {
   double pressure = 0.0;      // 0 when dry
   double kernel_sum = 0.0;    // sum_b W_ab V_b
   double wet_fraction = 0.0;  // kernel_sum over that of a support filled wherever the tank is
-  bool wet = false;           // wet_fraction >= PressureProbes::wet_threshold
+  bool wet = false;           // wet_fraction >= wet_threshold
 };
 
-// Pressure probes (probes.csv: t, then one column per probe): each probe's reading at the first
-// step at or after every `every` seconds of the recorded phases. A probe on a wall sees only the
-// fluid side of its support; so that such a probe is not taken for dry, wetness is measured
-// against the kernel's share inside the tank (and not behind a rib) there, not against 1. A dry
-// probe (under half of that share covered) reports 0. The probes keep their own cell list,
-// built from the fluid positions at each sample only.
-class PressureProbes final : public Analyzer {
+// Kernel sums of the fluid at fixed points of the tank, shared by the pressure probes and the
+// water-height gauges: each point's sum_b W V_b (and sum_b W V_b p_b) over the fluid particles
+// no rib hides from it, and its wet fraction against the kernel's share inside the tank there
+// (a point on a wall sees only the fluid side of its support, so it is measured against that
+// share, not against 1). The cell list is built from the fluid positions at each sample only.
+template <int Dim>
+class KernelSampler {
  public:
   static constexpr double wet_threshold = 0.5;
 
-  PressureProbes(const TankGeometry& geometry, const ModelParameters& model,
-                 const PeriodicBox<2>& box, std::vector<ProbeSpec> probes, double every,
-                 const std::filesystem::path& directory);
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  KernelSampler(const TankGeometryOf<Dim>& geometry, const ModelParameters& model,
+                const PeriodicBox<Dim>& box, std::vector<Vec<Dim>> points);
+  // Index the fluid once per sample, then read any of the points.
+  void index(const ParticleSet<Dim>& fluid);
+  ProbeReading read(const ParticleSet<Dim>& fluid, std::size_t point) const;
+  const std::vector<double>& support_share() const { return share_; }
+
+ private:
+  const TankGeometryOf<Dim>& geometry_;
+  Kernel<Dim> kernel_;
+  double support_;
+  PeriodicBox<Dim> box_;
+  std::vector<Vec<Dim>> points_;
+  std::vector<double> share_;   // the kernel's share inside the tank, not behind a rib
+  std::vector<char> near_rib_;  // whether a rib reaches into the point's support
+  CellList<Dim> cells_;
+};
+
+// Pressure probes (probes.csv: t, then one column per probe): each probe's reading at the first
+// step at or after every `every` seconds of the recorded phases. A dry probe (under half of its
+// support's share covered) reports 0.
+template <int Dim>
+class BasicPressureProbes final : public BasicAnalyzer<Dim> {
+ public:
+  static constexpr double wet_threshold = KernelSampler<Dim>::wet_threshold;
+
+  BasicPressureProbes(const TankGeometryOf<Dim>& geometry, const ModelParameters& model,
+                      const PeriodicBox<Dim>& box, std::vector<ProbeSpec> probes, double every,
+                      const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "probes"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
 
-  std::vector<ProbeReading> read(const ParticleSet<2>& fluid);
+  std::vector<ProbeReading> read(const ParticleSet<Dim>& fluid);
   // Per probe: the share of the kernel's integral inside the tank and not behind a rib.
-  const std::vector<double>& support_share() const { return share_; }
+  const std::vector<double>& support_share() const { return sampler_.support_share(); }
 
  private:
-  const TankGeometry& geometry_;
-  Kernel<2> kernel_;
-  double support_;
-  PeriodicBox<2> box_;
   std::vector<ProbeSpec> probes_;
-  std::vector<double> share_;
-  std::vector<char> near_rib_;  // whether a rib reaches into the probe's support
+  KernelSampler<Dim> sampler_;
   PeriodicHistory csv_;
-  CellList<2> cells_;
   std::uint64_t samples_ = 0;
   std::vector<std::uint64_t> wet_samples_;
+  std::vector<double> peak_, peak_time_;
+};
+using PressureProbes = BasicPressureProbes<2>;
+
+// Water-height gauges (gauges.csv: t, then one column per gauge, m above the tank's floor): a
+// vertical line at each gauge's x (and z in 3-D), sampled every dx/2 from the floor up; the
+// height is where the wet fraction first falls below one half going up (interpolated between
+// the samples), so spray above an air gap does not count, as for a wave probe's wire.
+template <int Dim>
+class HeightGauges final : public BasicAnalyzer<Dim> {
+ public:
+  HeightGauges(const TankGeometryOf<Dim>& geometry, const ModelParameters& model,
+               const PeriodicBox<Dim>& box, std::vector<GaugeSpec> gauges, double every,
+               const std::filesystem::path& directory);
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  void summarise(Json& summary) const override;
+  std::string checkpoint_key() const override { return "gauges"; }
+  Json save_state() const override;
+  void restore_state(const Json& saved) override;
+
+  std::vector<double> read(const ParticleSet<Dim>& fluid);
+
+ private:
+  std::vector<GaugeSpec> gauges_;
+  double step_ = 0.0;  // between a gauge's samples
+  std::size_t points_per_gauge_ = 0;
+  KernelSampler<Dim> sampler_;
+  PeriodicHistory csv_;
   std::vector<double> peak_, peak_time_;
 };
 

@@ -61,6 +61,21 @@ inline bool phase_time_reached(double t, double mark) {
 struct ProbeSpec {
   std::string name;
   Point2 position = Point2::Zero();
+  double z = 0.0;  // 3-D cases: along the chord (the tank's width)
+  template <int Dim>
+  Vec<Dim> at() const {
+    if constexpr (Dim == 2) {
+      return position;
+    } else {
+      return Vec<3>(position.x(), position.y(), z);
+    }
+  }
+};
+
+// A water-height gauge: a named vertical line at x (and z in 3-D), read in gauges.csv.
+struct GaugeSpec {
+  std::string name;
+  double x = 0.0, z = 0.0;
 };
 
 struct OutputSpec {
@@ -76,6 +91,8 @@ struct OutputSpec {
   double checkpoint_every = 0.0;     // simulated seconds between periodic checkpoints; 0: none
   double probes_every = 0.0;         // seconds between probe samples
   std::vector<ProbeSpec> probes;     // empty: no probes
+  double gauges_every = 0.0;         // seconds between gauge samples
+  std::vector<GaugeSpec> gauges;     // empty: no water-height gauges
 };
 
 // How a quick validation run must end: finished, or stopped by the guard for a given quantity
@@ -103,6 +120,19 @@ struct ExperimentSpec {
   std::vector<double> impact_window;  // t* interval searched for the first peak
 };
 
+// A published experiment's water-height histories (metric gauge_experiment, e.g. the MARIN dam
+// break of Kleefsman et al. 2005): each named output.gauges gauge's measured height at times t,
+// and optionally one probe's mean pressure over a window (the quasi-steady load after impact).
+struct GaugeExperimentSpec {
+  std::string source;         // citation, and where the numbers were read
+  double length_scale = 1.0;  // heights' scale (m), e.g. the initial column height
+  std::vector<double> t;      // s
+  std::vector<std::pair<std::string, std::vector<double>>> heights;  // gauge name, m at t
+  std::string mean_probe;  // an output.probes name; empty: no pressure compared
+  std::vector<double> mean_window;
+  double mean_pressure = 0.0;  // Pa, the experiment's mean over mean_window
+};
+
 // How `sloshsph validate` uses a case: which error metric against which analytic reference,
 // at which resolutions, and the bound and outcome its quick (coarsest) run must meet.
 struct ValidationSpec {
@@ -114,6 +144,7 @@ struct ValidationSpec {
   double quick_duration = 0.0;  // quick runs stop each phase at this time (0: full length)
   ExpectedOutcome expect;       // of the quick run
   ExperimentSpec experiment;    // metric dam_break_experiment only
+  GaugeExperimentSpec gauge_experiment;  // metric gauge_experiment only
   // A known physics failure: the measured error range at each resolution (empty: none). Its
   // runs must finish with the error inside the range; a fix or a worsening both fail.
   std::string known_failure;                          // why it fails, in words

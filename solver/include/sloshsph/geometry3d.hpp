@@ -14,6 +14,17 @@ namespace sloshsph {
 
 using Point3 = Eigen::Vector3d;
 
+// A solid block standing in the tank, its faces axis-aligned: an obstacle such as the box of the
+// MARIN dam break (Kleefsman et al. 2005). Its faces are walls: Adami dummy particles fill it to
+// the boundary thickness under each face that is not on the tank's own walls.
+struct SolidBlock {
+  Point3 lower = Point3::Zero(), upper = Point3::Zero();
+  bool contains(const Point3& p) const {
+    return (p.array() > lower.array()).all() && (p.array() < upper.array()).all();
+  }
+  double volume() const { return (upper - lower).prod(); }
+};
+
 // The wing box of issue 17: height and chord tapering linearly from root to tip, flat spars
 // and skins, ribs at equal span stations. Each rib has stringer castellation slots at both
 // skins (the 3-D form of the 2-D skin gaps): rectangular cut-outs `slot_width` wide along the
@@ -43,6 +54,8 @@ struct WingBoxSpec {
   // whole chord at mid-height, hole_height_fraction of the rib height high. With a periodic
   // chord the box is then the 2-D wing tank extruded (the 2-D/3-D consistency case).
   bool extruded_openings = false;
+  // Solid blocks inside the box (none in a wing box; the 3-D `box` geometry's obstacles).
+  std::vector<SolidBlock> obstacles;
 
   double height_at(double x) const { return root_height + (tip_height - root_height) * x / span; }
   double chord_at(double x) const { return root_chord + (tip_chord - root_chord) * x / span; }
@@ -66,6 +79,12 @@ struct TankGeometry3 {
   // (a slot or a hole is no wall).
   double distance_to_walls(const Point3& p) const;
   double distance_to_ribs(const Point3& p) const;
+  // Distance from p to the nearest obstacle's surface (from inside one: its depth below the
+  // nearest face); infinity with none.
+  double distance_to_obstacles(const Point3& p) const;
+  // For p inside an obstacle: true, its depth below the nearest face that is not on the box's
+  // own walls (that face holds fluid) and that face's outward normal; false elsewhere.
+  bool obstacle_depth(const Point3& p, Point3& outward_normal, double& depth) const;
   // Whether the straight path from a to b crosses a rib where it is solid.
   bool rib_between(const Point3& a, const Point3& b) const;
   // Whether the rib plate at station index r (0 .. rib_count - 1) is solid at chord z and
@@ -77,11 +96,17 @@ struct TankGeometry3 {
   void bounds(Point3& lower, Point3& upper) const;
   // The face nearest to p (outside or inside) and its inward unit normal.
   BoxFace nearest_face(const Point3& p, Point3& inward_normal, double& distance) const;
-  // Volume of the box below the plane up . p = level (up need not be in the x-y plane).
+  // Volume of the box below the plane up . p = level (up need not be in the x-y plane), without
+  // obstacles (a fill fraction is refused where there are any).
   double volume_below(const Point3& up, double level) const;
 };
 
 TankGeometry3 make_wing_box(const WingBoxSpec& spec);
+
+// A rectangular tank (the 3-D `box` geometry): length along x, height along y, width along z,
+// one compartment "C01", no ribs, and the given obstacles (each inside the tank).
+TankGeometry3 make_box_tank(double length, double height, double width,
+                            std::vector<SolidBlock> obstacles);
 
 // The planar quad of `face` between span stations x0 < x1 (the root and tip ignore them), as
 // corners p00, p10, p11, p01 in order: p00 -> p10 runs along the span on the skins and spars,

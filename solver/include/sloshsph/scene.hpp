@@ -46,6 +46,10 @@ void place_boundary_particles(const TankGeometry& geometry, double dx, double th
 struct Block {
   Point2 lower, upper;
 };
+// A 3-D case's fill block (the dam break's water column).
+struct Block3 {
+  Eigen::Vector3d lower, upper;
+};
 
 // The Taylor & Green (1937) vortex of a square periodic box [lower, lower + length)^2, k = 2 pi
 // / length: u = -U cos(k x) sin(k y), v = U sin(k x) cos(k y), p = -rho0 U^2 / 4 (cos(2 k x) +
@@ -68,6 +72,7 @@ struct FillSpec {
   double clearance = 0.005;        // minimum distance from any wall
   std::optional<double> fraction;  // fill the tank to this fraction of its area...
   std::vector<Block> blocks;       // ...or fill these rectangles
+  std::vector<Block3> blocks3;     // ...or, in 3-D, these boxes
   // Initial free surface tilted from level by this slope (rise per unit length toward +x),
   // e.g. to start a sloshing mode; fraction fills only.
   double surface_slope = 0.0;

@@ -25,7 +25,8 @@ void place_walls(const TankGeometry3& geometry, double spacing, ParticleSet<3>& 
 
 // Adami et al. (2012) dummy particles: lattice points of spacing dx (aligned with the fluid
 // lattice) outside the box, within `thickness` of its nearest face, each with that face's
-// inward normal and, on a measured skin or spar, its segment; masses rho0 dx^3. The segments'
+// inward normal and, on a measured skin or spar, its segment; masses rho0 dx^3. Inside an
+// obstacle the points within `thickness` of its fluid faces, with no segment. The segments'
 // areas are the faces' areas within each compartment's stations. Ribs stay Lennard-Jones
 // plates (place_walls without the outline).
 void place_boundary_particles(const TankGeometry3& geometry, double dx, double thickness,
@@ -33,9 +34,9 @@ void place_boundary_particles(const TankGeometry3& geometry, double dx, double t
                               std::vector<SkinSegment>& segments);
 
 // The lattice of spacing dx (cell centres) inside the box, at least `clearance` from every
-// wall and rib, below the level that fills spec.fraction of the volume along `up`, with
-// hydrostatic densities for gravity g along -up and masses rho0 dx^3. Fractions only (blocks,
-// sloped surfaces, compressed lattices and initial velocity fields are 2-D features: refused
+// wall, rib and obstacle, below the level that fills spec.fraction of the volume along `up` or
+// inside spec.blocks3, with hydrostatic densities for gravity g along -up and masses rho0 dx^3.
+// Sloped surfaces, compressed lattices and initial velocity fields are 2-D features (refused
 // with std::invalid_argument).
 FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec, const Point3& up,
                        double gravity, const TaitEos& eos, ParticleSet<3>& fluid);

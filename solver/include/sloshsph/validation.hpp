@@ -19,12 +19,12 @@ struct ValidationOutcome {
 
 // metric: hydrostatic_profile | full_compartment | sloshing_period | sloshing_damping |
 // free_fall | poiseuille |
-// taylor_green | still_water | dam_break_experiment | stability (stress cases: error is the
-// largest compression).
+// taylor_green | still_water | dam_break_experiment | gauge_experiment | stability (stress cases:
+// error is the largest compression).
 ValidationOutcome evaluate_validation(const std::string& metric, const Point2& initial_centroid,
                                       const TankRun& run, const std::filesystem::path& directory);
-// 3-D: hydrostatic_profile, full_compartment and stability (the case reader refuses the
-// others in a 3-D case).
+// 3-D: hydrostatic_profile, full_compartment, gauge_experiment and stability (the case reader
+// refuses the others in a 3-D case).
 ValidationOutcome evaluate_validation(const std::string& metric, const TankRun3& run,
                                       const std::filesystem::path& directory);
 
@@ -52,6 +52,22 @@ ExperimentComparison compare_with_experiment(const ExperimentSpec& experiment, d
                                              const std::vector<double>& front_x,
                                              const std::vector<double>& probe_t,
                                              const std::vector<double>& probe_p);
+
+// A run's water heights against a published experiment's (GaugeExperimentSpec).
+struct GaugeComparison {
+  std::vector<std::pair<std::string, double>> rms;  // per gauge: RMS(h_run - h_exp) / length
+  std::size_t times = 0;                            // measured times inside the run
+  double run_mean = 0.0;                            // the probe's mean pressure (Pa)
+  double mean_error = 0.0;                          // |run_mean - mean| / mean (0: none asked)
+  double error = 0.0;                               // the worst of the above
+};
+// gauges: the run's gauges.csv columns by name (t first); probe: t and the mean probe's column.
+// The run's heights are interpolated linearly to the measured times.
+GaugeComparison compare_gauges(const GaugeExperimentSpec& experiment,
+                               const std::vector<double>& run_t,
+                               const std::vector<std::vector<double>>& run_heights,
+                               const std::vector<double>& probe_t,
+                               const std::vector<double>& probe_p);
 
 // Period of an oscillation from the mean-crossings of x(t) (linear interpolation); NaN when
 // fewer than three crossings.
