@@ -13,6 +13,7 @@ namespace {
 
 using testing::load_case;
 using testing::parse;
+using testing::refusal;
 using testing::scratch_dir;
 
 // A 1.2 x 0.6 x 0.4 m box with a 0.2 m cube on its floor, a 0.3 m deep column of water at the
@@ -30,15 +31,6 @@ Json box_case() {
     "walls": {"model": "adami"},
     "phases": [{"name": "collapse", "duration": 0.1}]
   })");
-}
-
-std::string refusal(const Json& document) {
-  try {
-    parse(document);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "accepted";
 }
 
 TEST(BoxTank3, VolumeAndInsideLeaveTheObstacleOut) {

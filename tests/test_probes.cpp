@@ -13,6 +13,7 @@ using testing::csv_rows;
 using testing::file_text;
 using testing::load_case;
 using testing::parse;
+using testing::refusal;
 using testing::scratch_dir;
 
 Json probe(const std::string& name, double x, double y) {
@@ -25,16 +26,6 @@ Json hydrostatic_with(const std::vector<Json>& points, double every = 0.001) {
   Json d = load_case("cases/hydrostatic.json");
   d["output"]["probes"] = {{"every", every}, {"points", Json(points)}};
   return d;
-}
-
-// The first problem parse_case reports, as "path: message".
-std::string refusal(const Json& document) {
-  try {
-    parse(document);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "accepted";
 }
 
 TEST(Probes, StillWaterReadsRhoGDepthAtSeveralDepths) {

@@ -28,6 +28,16 @@ inline CaseSpec parse(const Json& d) {
   return parse_case(d, source_dir() / "cases", pass_over_in_situ_output());
 }
 
+// The first problem parse_case reports, as "path: message"; "accepted" when there is none.
+inline std::string refusal(const Json& document) {
+  try {
+    parse(document);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 // A fresh, empty output folder per test. The test's name and the process id keep tests that
 // ctest runs side by side (one process each) out of each other's folders.
 inline std::filesystem::path scratch_dir(const std::string& name) {

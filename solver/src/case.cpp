@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <type_traits>
 
 #include "sloshsph/guard.hpp"
 
@@ -999,24 +1000,22 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       throw ConfigError(output.path() + "/front",
                         "is not available in a 3-D case yet (dimension 3): use output.gauges");
     }
-    if (output.has("probes")) {
-      if (spec.dimension == 3) {
-        parse_probes<3>(output.child("probes"), spec);
+    // An optional section read by its parser for the case's dimension.
+    auto by_dimension = [&](const char* key, auto read) {
+      if (!output.has(key)) {
+        output.raw(key);
+      } else if (spec.dimension == 3) {
+        read(std::integral_constant<int, 3>{}, output.child(key));
       } else {
-        parse_probes<2>(output.child("probes"), spec);
+        read(std::integral_constant<int, 2>{}, output.child(key));
       }
-    } else {
-      output.raw("probes");
-    }
-    if (output.has("gauges")) {
-      if (spec.dimension == 3) {
-        parse_gauges<3>(output.child("gauges"), spec);
-      } else {
-        parse_gauges<2>(output.child("gauges"), spec);
-      }
-    } else {
-      output.raw("gauges");
-    }
+    };
+    by_dimension("probes", [&](auto dim, ConfigNode node) {
+      parse_probes<decltype(dim)::value>(std::move(node), spec);
+    });
+    by_dimension("gauges", [&](auto dim, ConfigNode node) {
+      parse_gauges<decltype(dim)::value>(std::move(node), spec);
+    });
     {
       ConfigNode checkpoint = output.child("checkpoint");
       spec.output.checkpoints = checkpoint.boolean("enabled", true);

@@ -167,13 +167,7 @@ FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const
   const double dx = spec.dx;
   const double level = spec.fraction ? fill_level(geometry, up, *spec.fraction)
                                      : std::numeric_limits<double>::infinity();
-  auto in_blocks = [&](const Point2& p) {
-    if (spec.fraction) return true;
-    for (const auto& b : spec.blocks) {
-      if ((p.array() >= b.lower.array()).all() && (p.array() <= b.upper.array()).all()) return true;
-    }
-    return false;
-  };
+  auto in_blocks = [&](const Point2& p) { return spec.fraction || in_any_block(spec.blocks, p); };
   // The lowest sloshing mode's surface, cos(pi (x - x_min) / width), over the flat level.
   const double width = upper.x() - lower.x();
   auto mode = [&](double x) {

@@ -229,13 +229,7 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
   const Point3 up = gravity_up.normalized();
   const double level = spec.fraction ? fill_level(geometry, up, *spec.fraction)
                                      : std::numeric_limits<double>::infinity();
-  auto in_blocks = [&](const Point3& p) {
-    if (spec.fraction) return true;
-    for (const Block3& b : spec.blocks3) {
-      if ((p.array() >= b.lower.array()).all() && (p.array() <= b.upper.array()).all()) return true;
-    }
-    return false;
-  };
+  auto in_blocks = [&](const Point3& p) { return spec.fraction || in_any_block(spec.blocks3, p); };
   Point3 lower, upper;
   geometry.bounds(lower, upper);
   const long nx = static_cast<long>(std::ceil((upper.x() - lower.x()) / dx - 1e-9));

@@ -51,6 +51,15 @@ struct Block3 {
   Eigen::Vector3d lower, upper;
 };
 
+// Whether p lies in any of the blocks (their faces included).
+template <class Blocks, class Point>
+bool in_any_block(const Blocks& blocks, const Point& p) {
+  for (const auto& b : blocks) {
+    if ((p.array() >= b.lower.array()).all() && (p.array() <= b.upper.array()).all()) return true;
+  }
+  return false;
+}
+
 // The Taylor & Green (1937) vortex of a square periodic box [lower, lower + length)^2, k = 2 pi
 // / length: u = -U cos(k x) sin(k y), v = U sin(k x) cos(k y), p = -rho0 U^2 / 4 (cos(2 k x) +
 // cos(2 k y)), a solution of the Navier-Stokes equations that decays as exp(-2 nu k^2 t) (its
