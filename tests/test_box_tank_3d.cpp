@@ -195,6 +195,43 @@ TEST(Probes3, StillWaterReadsRhoGDepth) {
   EXPECT_NEAR(probes.support_share()[1], 0.5, 0.02);  // on a wall: half the support
 }
 
+TEST(SurgeFront3, TheExtrudedDamBreaksFrontFollowsTheTwoDimensionalOne) {
+  // A 0.2 m square column at the root of a 0.8 x 0.4 m box, released; in 3-D the box is
+  // 0.1 m wide (free-slip side walls), so the flow is the 2-D one extruded.
+  Json d3 = Json::parse(R"({
+    "name": "front3d", "dimension": 3,
+    "fluid": {"density": 1000.0, "viscosity": 0.001}, "gravity": {"magnitude": 9.81},
+    "geometry": {"type": "box", "length": 0.8, "height": 0.4, "width": 0.1},
+    "fill": {"blocks": [{"lower": [0.0, 0.0, 0.0], "upper": [0.2, 0.2, 0.1]}]},
+    "resolution": {"dx": 0.02}, "sound_speed": {"expected_max_speed": 3.0},
+    "physics": {"dissipation": "riemann"}, "walls": {"model": "adami"}, "time": {"cfl": 0.8},
+    "phases": [{"name": "collapse", "duration": 0.2}],
+    "output": {"front": {"every": 0.02}}
+  })");
+  Json d2 = d3;
+  d2["dimension"] = 2;
+  d2["geometry"] = {{"type", "box"}, {"width", 0.8}, {"height", 0.4}};
+  d2["fill"]["blocks"][0] = {{"lower", {0.0, 0.0}}, {"upper", {0.2, 0.2}}};
+  const auto dir3 = scratch_dir("front_3d"), dir2 = scratch_dir("front_2d");
+  TankRun3 run3(parse(d3));
+  attach_case_analyzers(run3, dir3);
+  run3.run();
+  TankRun run2(parse(d2));
+  attach_case_analyzers(run2, dir2);
+  run2.run();
+  auto front3 = testing::csv_rows(dir3 / "front.csv");
+  auto front2 = testing::csv_rows(dir2 / "front.csv");
+  ASSERT_EQ(front3.at(0), (std::vector<std::string>{"t", "front_x", "column_height"}));
+  front3.erase(front3.begin());  // the headers
+  front2.erase(front2.begin());
+  ASSERT_GE(front3.size(), 10u);
+  ASSERT_EQ(front3.size(), front2.size());
+  EXPECT_NEAR(std::stod(front3.front()[1]), 0.2, 0.5 * 0.02);  // the column's face at the start
+  EXPECT_GT(std::stod(front3.back()[1]), 0.4);                 // the surge has run out
+  for (std::size_t k = 0; k < front3.size(); ++k)
+    EXPECT_NEAR(std::stod(front3[k][1]), std::stod(front2[k][1]), 2.0 * 0.02) << "row " << k;
+}
+
 TEST(GaugeComparison, RmsPerGaugeAndTheProbeMean) {
   GaugeExperimentSpec e;
   e.length_scale = 0.5;

@@ -127,10 +127,8 @@ TEST(WingBoxRun, CaseKeysThatAreTwoDimensionalAreRefusedByName) {
     }
   };
   refused("fill.surface_slope=0.1", "/fill/surface_slope");
-  refused("output.probes.every=0.1", "/output/probes");
   refused("geometry.type=\"wing_tank\"", "/geometry/type");
   refused("geometry.slot_fraction=0.2", "/geometry/slot_fraction");
-  refused("output.front.every=0.1", "/output/front");
   {
     Json d = small_box_case();
     apply_override(d, "geometry.periodic_chord=true");

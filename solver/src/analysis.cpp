@@ -401,7 +401,8 @@ void CentreOfGravitySampler<Dim>::after_step(const SimulationState<Dim>& state, 
 
 // ---------------------------------------------------------------- surge front
 
-double surge_front(const ParticleSet<2>& fluid, double dx) {
+template <int Dim>
+double surge_front(const ParticleSet<Dim>& fluid, double dx) {
   // Sort-free: candidates from the right; accept the first with a close neighbour.
   std::vector<std::size_t> order(fluid.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -411,9 +412,9 @@ double surge_front(const ParticleSet<2>& fluid, double dx) {
   });
   const double reach2 = 4.0 * dx * dx;
   for (std::size_t k = 0; k < order.size(); ++k) {
-    const Point2& p = fluid.position[order[k]];
+    const Vec<Dim>& p = fluid.position[order[k]];
     for (std::size_t j = k + 1; j < order.size(); ++j) {
-      const Point2& q = fluid.position[order[j]];
+      const Vec<Dim>& q = fluid.position[order[j]];
       if (p.x() - q.x() > 2.0 * dx) break;
       if ((p - q).squaredNorm() < reach2) return p.x();
     }
@@ -421,25 +422,31 @@ double surge_front(const ParticleSet<2>& fluid, double dx) {
   return order.empty() ? 0.0 : fluid.position[order.front()].x();
 }
 
-SurgeFrontTracker::SurgeFrontTracker(double dx, double every,
-                                     const std::filesystem::path& directory)
+template <int Dim>
+SurgeFrontTracker<Dim>::SurgeFrontTracker(double dx, double every,
+                                          const std::filesystem::path& directory)
     : dx_(dx), csv_(directory / "front.csv", "t,front_x,column_height", every) {}
 
-Json SurgeFrontTracker::save_state() const {
+template <int Dim>
+Json SurgeFrontTracker<Dim>::save_state() const {
   Json saved = Json::object();
   csv_.save(saved);
   return saved;
 }
 
-void SurgeFrontTracker::restore_state(const Json& saved) {
+template <int Dim>
+void SurgeFrontTracker<Dim>::restore_state(const Json& saved) {
   csv_.restore(saved);
 }
 
-void SurgeFrontTracker::begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) {
+template <int Dim>
+void SurgeFrontTracker<Dim>::begin_phase(const PhaseSpec& phase,
+                                         const SimulationState<Dim>& state) {
   csv_.begin_phase(phase.record, state.time);
 }
 
-void SurgeFrontTracker::after_step(const SimulationState<2>& state, const Point2&) {
+template <int Dim>
+void SurgeFrontTracker<Dim>::after_step(const SimulationState<Dim>& state, const Vec<Dim>&) {
   if (!csv_.due(state.time)) return;
   const auto& f = state.fluid;
   double xmin = std::numeric_limits<double>::infinity();
@@ -931,6 +938,10 @@ void HeightGauges<Dim>::restore_state(const Json& saved) {
   csv_.restore(saved);
 }
 
+template class SurgeFrontTracker<2>;
+template class SurgeFrontTracker<3>;
+template double surge_front<2>(const ParticleSet<2>&, double);
+template double surge_front<3>(const ParticleSet<3>&, double);
 template class KernelSampler<2>;
 template class KernelSampler<3>;
 template class BasicPressureProbes<2>;

@@ -995,11 +995,6 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     } else {
       output.raw("analytic_check");
     }
-    // Not yet written for 3-D: refused by name rather than silently left out.
-    if (spec.dimension == 3 && output.has("front")) {
-      throw ConfigError(output.path() + "/front",
-                        "is not available in a 3-D case yet (dimension 3): use output.gauges");
-    }
     // An optional section read by its parser for the case's dimension.
     auto by_dimension = [&](const char* key, auto read) {
       if (!output.has(key)) {

@@ -792,12 +792,9 @@ void attach_case_analyzers(BasicTankRun<Dim>& run, const std::filesystem::path& 
   if (out.extremes_every > 0.0) {
     run.add_analyzer(std::make_unique<ExtremesTracker<Dim>>(out.extremes_every, directory));
   }
-  // 2-D only so far (a 3-D case refuses the key at parse).
-  if constexpr (Dim == 2) {
-    if (out.front_every > 0.0) {
-      run.add_analyzer(
-          std::make_unique<SurgeFrontTracker>(spec.model.dx, out.front_every, directory));
-    }
+  if (out.front_every > 0.0) {
+    run.add_analyzer(
+        std::make_unique<SurgeFrontTracker<Dim>>(spec.model.dx, out.front_every, directory));
   }
   if (!out.probes.empty()) {
     run.add_analyzer(std::make_unique<BasicPressureProbes<Dim>>(

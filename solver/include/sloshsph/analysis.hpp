@@ -212,11 +212,13 @@ class CentreOfGravitySampler final : public BasicAnalyzer<Dim> {
 
 // Surge front of a dam break: the largest x of the fluid, and the column height at the
 // inboard wall (front.csv).
-class SurgeFrontTracker final : public Analyzer {
+// In 3-D the largest x anywhere across the tank's width.
+template <int Dim>
+class SurgeFrontTracker final : public BasicAnalyzer<Dim> {
  public:
   SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory);
-  void begin_phase(const PhaseSpec& phase, const SimulationState<2>& state) override;
-  void after_step(const SimulationState<2>& state, const Point2& body_force) override;
+  void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
+  void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
   std::string checkpoint_key() const override { return "front"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
@@ -385,7 +387,8 @@ Energy fluid_energy(const ParticleSet<Dim>& fluid, const Vec<Dim>& gravity);
 
 // Front position: largest x among fluid particles that have a fluid neighbour within 2 dx
 // (an isolated droplet ahead of the surge does not count).
-double surge_front(const ParticleSet<2>& fluid, double dx);
+template <int Dim>
+double surge_front(const ParticleSet<Dim>& fluid, double dx);
 
 // Binned pressure against height at the end of the run next to rho0 |g| (surface - y)
 // (profile.csv); the summary gets the largest relative deviation in the interior.
