@@ -17,6 +17,38 @@ const std::vector<std::string> kTinyTank = {"--set", "resolution.dx=0.03",
                                             "--set", "phases.0.duration=0.2",
                                             "--set", "phases.1.duration=0.2"};
 
+TEST(Sweep, AThreeDimensionalCaseSweepsItsFillsByVolume) {
+  // The 3-D demo box, coarse and short: each level's fill is a fraction of the box's volume,
+  // so the fuller level carries more on every inboard floor.
+  const fs::path out = scratch_dir("sweep_3d");
+  const std::vector<std::string> args = {
+      "sweep",     std::string(SLOSHSPH_SOURCE_DIR) + "/cases/demo3d.json",
+      "--fill",    "0.2,0.4",
+      "--jobs",    "2",
+      "--threads", "1",
+      "--out",     out.string(),
+      "--set",     "resolution.dx=0.08",
+      "--set",     "phases.0.duration=0.3",
+      "--set",     "phases.1.duration=0.3",
+      "--set",     "output.frames=null",
+      "--set",     "output.vtu=null"};
+  const Result result = run_binary(args, out / "sweep.log");
+  ASSERT_EQ(result.status, 0) << result.output;
+  const auto rows = csv_rows(out / "sweep.csv");
+  ASSERT_EQ(rows.size(), 1u + 2u * 20u) << file_text(out / "sweep.csv");
+  double floor_20 = 0.0, floor_40 = 0.0;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    if (rows[r][1] != "C01" || rows[r][2] != "L") continue;
+    (rows[r][0] == "0.20" ? floor_20 : floor_40) = std::stod(rows[r][3]);
+  }
+  EXPECT_GT(floor_20, 0.0);
+  EXPECT_GT(floor_40, floor_20);
+  for (const char* level : {"fill_0.20", "fill_0.40"}) {
+    const Json resolved = Json::parse(file_text(out / level / "resolved.json"));
+    EXPECT_EQ(resolved["dimension"], 3) << level;
+  }
+}
+
 TEST(Sweep, TwoFillLevelsGiveSweepCsvAndTheWorstCaseAndResume) {
   const fs::path out = scratch_dir("sweep");
   std::vector<std::string> args = {"sweep",  kWingTank, "--fill", "0.3,0.5",
