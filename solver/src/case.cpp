@@ -565,12 +565,16 @@ void parse_gauges(ConfigNode node, CaseSpec& spec) {
     check_column_name(point, gauge.name, spec.output.gauges, "gauge");
     gauge.x = point.required_number("x");
     if constexpr (Dim == 3) gauge.z = point.required_number("z");
-    // The gauge's foot, half a spacing above the floor, must be in the fluid's room.
+    // The gauge's foot, half a spacing above the floor, must be in the fluid's room; along a
+    // periodic axis any coordinate names a point of the period, as for the probes.
     Vec<Dim> foot = lower;
     foot.x() = gauge.x;
     foot.y() = lower.y() + 0.5 * spec.model.dx;
     if constexpr (Dim == 3) foot.z() = gauge.z;
-    if (!g.inside(periodic_box<Dim>(spec).wrap(foot))) {
+    foot = periodic_box<Dim>(spec).wrap(foot);
+    gauge.x = foot.x();
+    if constexpr (Dim == 3) gauge.z = foot.z();
+    if (!g.inside(foot)) {
       throw ConfigError(point.path(), "gauge " + gauge.name + " at " + point_text<Dim>(foot) +
                                           " does not stand on the tank's floor inside the tank");
     }
@@ -620,8 +624,7 @@ void parse_fill_3d(ConfigNode fill, const Point2& up2, CaseSpec& spec) {
   spec.geometry3.bounds(lower, upper);
   auto corners = [](const Point3& a, const Point3& b) {
     std::array<Point3, 8> out;
-    for (int k = 0; k < 8; ++k)
-      out[k] = Point3((k & 1) ? b.x() : a.x(), (k & 2) ? b.y() : a.y(), (k & 4) ? b.z() : a.z());
+    for (int k = 0; k < 8; ++k) out[k] = box_corner(a, b, k);
     return out;
   };
   double low = std::numeric_limits<double>::infinity();

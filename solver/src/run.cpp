@@ -85,11 +85,7 @@ SceneInfo describe_scene_3d(const CaseSpec& spec) {
   // Obstacles: their edges, and their faces with the normal toward the fluid (outward), so
   // that the faces seen from the camera are drawn as the tank's far faces are.
   for (const SolidBlock& o : box.obstacles) {
-    auto corner = [&](int k) {
-      return Eigen::Vector3d((k & 1) ? o.upper.x() : o.lower.x(),
-                             (k & 2) ? o.upper.y() : o.lower.y(),
-                             (k & 4) ? o.upper.z() : o.lower.z());
-    };
+    auto corner = [&](int k) { return box_corner(o.lower, o.upper, k); };
     for (int k = 0; k < 8; ++k) {
       for (const int bit : {1, 2, 4}) {
         if (!(k & bit)) s.wall_polylines.push_back({corner(k), corner(k | bit)});

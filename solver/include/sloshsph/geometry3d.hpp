@@ -25,6 +25,13 @@ struct SolidBlock {
   double volume() const { return (upper - lower).prod(); }
 };
 
+// Corner k (0 to 7) of the axis-aligned box [lower, upper]: bit 0 takes x from upper, bit 1 y,
+// bit 2 z.
+inline Point3 box_corner(const Point3& lower, const Point3& upper, int k) {
+  return Point3((k & 1) ? upper.x() : lower.x(), (k & 2) ? upper.y() : lower.y(),
+                (k & 4) ? upper.z() : lower.z());
+}
+
 // The wing box of issue 17: height and chord tapering linearly from root to tip, flat spars
 // and skins, ribs at equal span stations. Each rib has stringer castellation slots at both
 // skins (the 3-D form of the 2-D skin gaps): rectangular cut-outs `slot_width` wide along the
