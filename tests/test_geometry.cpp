@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <set>
 #include <vector>
 
 #include "sloshsph/eos.hpp"
@@ -147,14 +149,97 @@ TEST(Scene, FluidMassIsRho0TimesTheFilledAreaAndABoxReadsItsFill) {
 }
 
 TEST(Scene, FluidKeepsClearOfWallsAndIsTaggedByCompartment) {
+  // The study's Lennard-Jones walls: half a spacing clear of every wall line.
   const CaseSpec spec =
-      testing::parse(testing::load_case("cases/wingtank_80.json", {"resolution.dx=0.02"}));
+      testing::parse(testing::load_case("cases/study/wingtank_80.json", {"resolution.dx=0.02"}));
   const TankRun run(spec);
   const auto& f = run.state().fluid;
   for (std::size_t i = 0; i < f.size(); ++i) {
     ASSERT_GE(spec.geometry.distance_to_walls(f.position[i]), 0.5 * spec.model.dx * (1 - 1e-9));
     ASSERT_EQ(f.origin[i], spec.geometry.compartment_of(f.position[i]));
   }
+}
+
+TEST(Scene, AdamiFluidKeepsClearOfTheRibLinesOnly) {
+  const CaseSpec spec =
+      testing::parse(testing::load_case("cases/wingtank_80.json", {"resolution.dx=0.02"}));
+  const TankRun run(spec);
+  const auto& f = run.state().fluid;
+  std::size_t within_half_a_spacing = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    ASSERT_TRUE(spec.geometry.inside(f.position[i]));
+    ASSERT_GE(spec.geometry.distance_to_ribs(f.position[i]), 0.5 * spec.model.dx * (1 - 1e-9));
+    ASSERT_EQ(f.origin[i], spec.geometry.compartment_of(f.position[i]));
+    within_half_a_spacing +=
+        spec.geometry.distance_to_walls(f.position[i]) < 0.5 * spec.model.dx * (1 - 1e-9);
+  }
+  // The sloping upper skin crosses the lattice planes: somewhere it passes within dx / 2 of
+  // lattice points inside, which are fluid now (they were the gap).
+  EXPECT_GT(within_half_a_spacing, 0u);
+}
+
+// Fluid particles with a lattice neighbour that is neither fluid nor dummy, looking along each
+// axis but up (the free surface's side): where the fluid meets Adami dummies there is no gap.
+template <int Dim>
+std::size_t fluid_facing_a_gap(const ParticleSet<Dim>& fluid, const ParticleSet<Dim>& dummies,
+                               const Vec<Dim>& lower, double dx) {
+  using Key = std::array<long, Dim>;
+  auto key_of = [&](const Vec<Dim>& x) {
+    Key k;
+    for (int d = 0; d < Dim; ++d) k[d] = std::lround((x[d] - lower[d]) / dx - 0.5);
+    return k;
+  };
+  std::set<Key> occupied;
+  for (const auto& x : fluid.position) occupied.insert(key_of(x));
+  for (const auto& x : dummies.position) occupied.insert(key_of(x));
+  std::size_t facing = 0;
+  for (const auto& x : fluid.position) {
+    for (int d = 0; d < Dim; ++d) {
+      for (const int step : {-1, 1}) {
+        if (d == 1 && step == 1) continue;  // up: the free surface
+        Key k = key_of(x);
+        k[d] += step;
+        if (!occupied.contains(k)) {
+          ++facing;
+          d = Dim;
+          break;
+        }
+      }
+    }
+  }
+  return facing;
+}
+
+TEST(Scene, AdamiFluidMeetsItsDummiesWithoutAGapWhereTheWallIsOffTheLattice) {
+  // 0.5 m is 16.67 spacings of 30 mm: the right wall falls between lattice planes.
+  const CaseSpec spec =
+      testing::parse(testing::load_case("cases/validation/hydrostatic_adami_offlattice.json"));
+  const TankRun run(spec);
+  Point2 lower, upper;
+  spec.geometry.bounds(lower, upper);
+  const auto& state = run.state();
+  EXPECT_GT(state.fluid.size(), 0u);
+  EXPECT_EQ(fluid_facing_a_gap(state.fluid, state.boundary, lower, spec.model.dx), 0u);
+  // A clearance from the dummies' wall leaves a column of lattice points that are neither.
+  FillSpec cleared = spec.fill;
+  cleared.outline_clearance = true;
+  ParticleSet<2> held_off;
+  place_fluid(spec.geometry, cleared, Point2(0.0, 1.0), spec.gravity, TaitEos{1000.0, 20.0},
+              held_off);
+  EXPECT_GT(fluid_facing_a_gap(held_off, state.boundary, lower, spec.model.dx), 10u);
+}
+
+TEST(Scene, AdamiFluidMeetsItsDummiesWithoutAGapIn3D) {
+  // A 0.5 m square section at 40 mm: span and chord are 12.5 spacings.
+  const CaseSpec spec = testing::parse(testing::load_case(
+      "cases/validation/hydrostatic_3d.json",
+      {"geometry.span=0.5", "geometry.root_chord=0.5", "geometry.tip_chord=0.5"}));
+  const TankRun3 run(spec);
+  Point3 lower, upper;
+  spec.geometry3.bounds(lower, upper);
+  const auto& state = run.state();
+  EXPECT_GT(state.fluid.size(), 0u);
+  EXPECT_EQ(fluid_facing_a_gap(state.fluid, state.boundary, lower, spec.model.dx), 0u);
 }
 
 TankGeometry box_of(double width, double height) {

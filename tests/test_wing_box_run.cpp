@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <string>
+#include <utility>
 
 #include "sloshsph/analysis.hpp"
 #include "sloshsph/checkpoint.hpp"
@@ -159,6 +161,24 @@ TEST(WingBoxRun, TheTwoDimensionalSectionOfTheConsistencyCaseIsTheExtrudedTank) 
   // The section's area times the chord is the box's volume; the ribs are at the same stations.
   EXPECT_NEAR(spec2.geometry.area() * 0.48, spec3.geometry3.volume(), 1e-9);
   EXPECT_EQ(spec2.geometry.stations, spec3.geometry3.stations);
+}
+
+TEST(WingBoxRun, TheConsistencyCaseFillsTheExtrudedLatticeOfItsSection) {
+  const Json three = testing::load_case("cases/validation/consistency_2d_3d.json");
+  const CaseSpec spec2 = testing::parse(two_d_section_of(three)), spec3 = testing::parse(three);
+  const TankRun two(spec2);
+  const TankRun3 box(spec3);
+  const auto layers = std::lround(spec3.geometry3.box.root_chord / spec3.model.dx);
+  std::set<std::pair<long, long>> section, extruded;
+  auto cell = [&](double x, double y) {
+    return std::pair(std::lround(x / spec2.model.dx - 0.5), std::lround(y / spec2.model.dx - 0.5));
+  };
+  for (const Point2& p : two.state().fluid.position) section.insert(cell(p.x(), p.y()));
+  for (const Point3& p : box.state().fluid.position) extruded.insert(cell(p.x(), p.y()));
+  EXPECT_EQ(static_cast<long>(box.state().fluid.size()),
+            layers * static_cast<long>(two.state().fluid.size()));
+  for (const auto& c : section) EXPECT_TRUE(extruded.contains(c)) << c.first << " " << c.second;
+  for (const auto& c : extruded) EXPECT_TRUE(section.contains(c)) << c.first << " " << c.second;
 }
 
 TEST(WingBoxRun, PeakLoadsAreComparedOnTheLoadedSkinsOnly) {

@@ -909,6 +909,8 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     const std::string wall_model =
         walls.choice("model", "lennard_jones", {"lennard_jones", "adami"});
     spec.model.wall_model = wall_model == "adami" ? WallModel::adami : WallModel::lennard_jones;
+    // Adami dummies sit on the fill's lattice: the fluid fills every lattice point inside.
+    spec.fill.outline_clearance = spec.model.wall_model != WallModel::adami;
     if (spec.model.wall_model != WallModel::adami && !spec.geometry3.box.obstacles.empty())
       throw ConfigError(walls.path() + "/model",
                         "obstacles are walls of Adami dummy particles: needs \"adami\"");

@@ -90,7 +90,6 @@ void place_boundary_particles(const TankGeometry& geometry, double dx, double th
   for (long j = -margin_y; j < ny + margin_y; ++j) {
     for (long i = -margin_x; i < nx + margin_x; ++i) {
       const Point2 p(lower.x() + (i + 0.5) * dx, lower.y() + (j + 0.5) * dx);
-      if (geometry.inside(p)) continue;
       // Nearest outline edge: its distance decides membership, its normal the orientation.
       double nearest = std::numeric_limits<double>::infinity();
       std::size_t edge = 0;
@@ -99,6 +98,9 @@ void place_boundary_particles(const TankGeometry& geometry, double dx, double th
         const double d = segment_distance(p, outline[e], outline[(e + 1) % n]);
         if (d < nearest) nearest = d, edge = e;
       }
+      // A point on the wall (to round-off) is the wall's whichever side inside() puts it on:
+      // the fill leaves it too, so the 2-D section and the extruded 3-D box agree.
+      if (geometry.inside(p) && nearest >= on_wall_tolerance * dx) continue;
       if (nearest > thickness) continue;
       const Point2 a = outline[edge], b = outline[(edge + 1) % outline.size()];
       const Point2 along = (b - a).normalized();
@@ -183,7 +185,7 @@ FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const
     for (long i = 0; i < nx; ++i) {
       const Point2 p(lower.x() + (i + 0.5) * dx, lower.y() + (j + 0.5) * dx);
       if (up.dot(p) > level + mode(p.x()) || !in_blocks(p) || !geometry.inside(p)) continue;
-      if (geometry.distance_to_walls(p) < spec.clearance * (1.0 - 1e-9)) continue;
+      if (!clear_of_walls(geometry, spec, p)) continue;
       points.push_back(p);
       column.push_back(i);
     }

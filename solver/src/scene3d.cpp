@@ -177,15 +177,17 @@ void place_boundary_particles(const TankGeometry3& geometry, double dx, double t
     for (long j = -margin; j < ny + margin; ++j) {
       for (long i = -margin; i < nx + margin; ++i) {
         const Point3 p = lower + dx * Point3(i + 0.5, j + 0.5, k + 0.5);
-        if (geometry.inside(p)) continue;
+        const bool in_tank = geometry.inside(p);
         Point3 normal;
         double distance = 0.0;
-        if (geometry.obstacle_depth(p, normal, distance)) {
+        if (!in_tank && geometry.obstacle_depth(p, normal, distance)) {
           if (distance > thickness) continue;
           add_dummy(p, normal, -1);
           continue;
         }
         const BoxFace face = geometry.nearest_face(p, normal, distance);
+        // A point on a face (to round-off) is the wall's, as in 2-D: the fill leaves it too.
+        if (in_tank && distance >= on_wall_tolerance * dx) continue;
         if (distance > thickness) continue;
         // Beyond the root or tip a skin particle belongs to the end compartment, as in 2-D.
         const int c = geometry.compartment_of(Point3(
@@ -241,7 +243,7 @@ FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec,
       for (long i = 0; i < nx; ++i) {
         const Point3 p = lower + dx * Point3(i + 0.5, j + 0.5, k + 0.5);
         if (up.dot(p) > level || !in_blocks(p) || !geometry.inside(p)) continue;
-        if (geometry.distance_to_walls(p) < spec.clearance * (1.0 - 1e-9)) continue;
+        if (!clear_of_walls(geometry, spec, p)) continue;
         points.push_back(p);
       }
     }

@@ -78,7 +78,14 @@ void set_taylor_green(const TaylorGreenField& field, const TaitEos& eos, Particl
 
 struct FillSpec {
   double dx = 0.01;
-  double clearance = 0.005;        // minimum distance from any wall
+  double clearance = 0.005;  // minimum distance from the walls (see outline_clearance)
+  // False where the outline (and any obstacle) is dummy particles on this same lattice (Adami
+  // walls): each lattice point is then fluid inside and dummy outside, and the clearance keeps
+  // the fluid off the Lennard-Jones lines (the ribs) only. A clearance from the dummies' wall
+  // would leave the lattice points between it and the wall empty, a gap of up to 2 dx where
+  // the wall falls between lattice planes; without it the first fluid layer is one spacing
+  // from the dummies wherever the wall lies, and the fill's area is the lattice's.
+  bool outline_clearance = true;
   std::optional<double> fraction;  // fill the tank to this fraction of its area...
   std::vector<Block> blocks;       // ...or fill these rectangles
   std::vector<Block3> blocks3;     // ...or, in 3-D, these boxes
@@ -96,16 +103,31 @@ struct FillSpec {
   std::optional<TaylorGreenField> taylor_green;
 };
 
+// A lattice point closer than this many dx to a wall lies on it (round-off decides which
+// side inside() puts it on): it is never fluid, and with dummy walls it is a dummy.
+inline constexpr double on_wall_tolerance = 1e-9;
+
+// Whether a lattice point inside the tank may hold fluid: `clearance` from the walls (from the
+// ribs only without `outline_clearance`), and never on a wall.
+template <class Geometry, class Point>
+bool clear_of_walls(const Geometry& geometry, const FillSpec& spec, const Point& p) {
+  const double walls = geometry.distance_to_walls(p);
+  if (walls < on_wall_tolerance * spec.dx) return false;
+  const double held_from = spec.outline_clearance ? walls : geometry.distance_to_ribs(p);
+  return held_from >= spec.clearance * (1.0 - 1e-9);
+}
+
 struct FillResult {
   std::size_t particles = 0;
   double level = 0.0;         // free-surface level along `up`
   double fluid_height = 0.0;  // extent of the fluid along `up`
 };
 
-// Lattice of spacing dx (cell centres), inside the tank, at least `clearance` from walls,
-// below the level. Densities start hydrostatic for gravity `g` along -up; masses are rho0 dx^2
-// (the fill's mass is rho0 times its lattice area, whatever c0 compresses it by). With
-// `compressed_lattice` each lattice column is compressed toward its lowest particle.
+// Lattice of spacing dx (cell centres), inside the tank, at least `clearance` from walls
+// (from the ribs only without `outline_clearance`), below the level. Densities start
+// hydrostatic for gravity `g` along -up; masses are rho0 dx^2 (the fill's mass is rho0 times
+// its lattice area, whatever c0 compresses it by). With `compressed_lattice` each lattice
+// column is compressed toward its lowest particle.
 FillResult place_fluid(const TankGeometry& geometry, const FillSpec& spec, const Point2& up,
                        double gravity, const TaitEos& eos, ParticleSet<2>& fluid);
 

@@ -34,10 +34,10 @@ void place_boundary_particles(const TankGeometry3& geometry, double dx, double t
                               std::vector<SkinSegment>& segments);
 
 // The lattice of spacing dx (cell centres) inside the box, at least `clearance` from every
-// wall, rib and obstacle, below the level that fills spec.fraction of the volume along `up` or
-// inside spec.blocks3, with hydrostatic densities for gravity g along -up and masses rho0 dx^3.
-// Sloped surfaces, compressed lattices and initial velocity fields are 2-D features (refused
-// with std::invalid_argument).
+// wall, rib and obstacle (from the ribs only without spec.outline_clearance), below the level that
+// fills spec.fraction of the volume along `up` or inside spec.blocks3, with hydrostatic densities
+// for gravity g along -up and masses rho0 dx^3. Sloped surfaces, compressed lattices and initial
+// velocity fields are 2-D features (refused with std::invalid_argument).
 FillResult place_fluid(const TankGeometry3& geometry, const FillSpec& spec, const Point3& up,
                        double gravity, const TaitEos& eos, ParticleSet<3>& fluid);
 
