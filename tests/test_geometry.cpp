@@ -5,6 +5,7 @@
 #include <fstream>
 #include <numbers>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "sloshsph/eos.hpp"
@@ -210,36 +211,39 @@ std::size_t fluid_facing_a_gap(const ParticleSet<Dim>& fluid, const ParticleSet<
   return facing;
 }
 
-TEST(Scene, AdamiFluidMeetsItsDummiesWithoutAGapWhereTheWallIsOffTheLattice) {
-  // 0.5 m is 16.67 spacings of 30 mm: the right wall falls between lattice planes.
-  const CaseSpec spec =
-      testing::parse(testing::load_case("cases/validation/hydrostatic_adami_offlattice.json"));
-  const TankRun run(spec);
-  Point2 lower, upper;
-  spec.geometry.bounds(lower, upper);
+// The case's fill against its dummies, and the same fill kept `clearance` off the outline as
+// Lennard-Jones walls keep it: (gaps with the case's fill, gaps with the cleared one).
+template <int Dim>
+std::pair<std::size_t, std::size_t> fill_gaps(const CaseSpec& spec) {
+  const BasicTankRun<Dim> run(spec);
+  Vec<Dim> lower, upper;
+  tank_geometry<Dim>(spec).bounds(lower, upper);
   const auto& state = run.state();
   EXPECT_GT(state.fluid.size(), 0u);
-  EXPECT_EQ(fluid_facing_a_gap(state.fluid, state.boundary, lower, spec.model.dx), 0u);
-  // A clearance from the dummies' wall leaves a column of lattice points that are neither.
   FillSpec cleared = spec.fill;
   cleared.outline_clearance = true;
-  ParticleSet<2> held_off;
-  place_fluid(spec.geometry, cleared, Point2(0.0, 1.0), spec.gravity, TaitEos{1000.0, 20.0},
-              held_off);
-  EXPECT_GT(fluid_facing_a_gap(held_off, state.boundary, lower, spec.model.dx), 10u);
+  ParticleSet<Dim> held_off;
+  place_fluid(tank_geometry<Dim>(spec), cleared, Vec<Dim>::Unit(1), spec.gravity,
+              TaitEos{1000.0, 20.0}, held_off);
+  return {fluid_facing_a_gap(state.fluid, state.boundary, lower, spec.model.dx),
+          fluid_facing_a_gap(held_off, state.boundary, lower, spec.model.dx)};
+}
+
+TEST(Scene, AdamiFluidMeetsItsDummiesWithoutAGapWhereTheWallIsOffTheLattice) {
+  // 0.5 m is 16.67 spacings of 30 mm: the right wall falls between lattice planes.
+  const auto [gaps, cleared_gaps] = fill_gaps<2>(
+      testing::parse(testing::load_case("cases/validation/hydrostatic_adami_offlattice.json")));
+  EXPECT_EQ(gaps, 0u);
+  // A clearance from the dummies' wall leaves a column of lattice points that are neither.
+  EXPECT_GT(cleared_gaps, 10u);
 }
 
 TEST(Scene, AdamiFluidMeetsItsDummiesWithoutAGapIn3D) {
-  // A 0.5 m square section at 40 mm: span and chord are 12.5 spacings.
-  const CaseSpec spec = testing::parse(testing::load_case(
-      "cases/validation/hydrostatic_3d.json",
-      {"geometry.span=0.5", "geometry.root_chord=0.5", "geometry.tip_chord=0.5"}));
-  const TankRun3 run(spec);
-  Point3 lower, upper;
-  spec.geometry3.bounds(lower, upper);
-  const auto& state = run.state();
-  EXPECT_GT(state.fluid.size(), 0u);
-  EXPECT_EQ(fluid_facing_a_gap(state.fluid, state.boundary, lower, spec.model.dx), 0u);
+  // A 0.5 m square section at 42 mm: span and chord are 11.9 spacings.
+  const auto [gaps, cleared_gaps] = fill_gaps<3>(
+      testing::parse(testing::load_case("cases/validation/hydrostatic_3d_offlattice.json")));
+  EXPECT_EQ(gaps, 0u);
+  EXPECT_GT(cleared_gaps, 100u);
 }
 
 TankGeometry box_of(double width, double height) {
