@@ -72,12 +72,16 @@ bool TankGeometry::is_wall_edge(std::size_t e) const {
 }
 
 double TankGeometry::distance_to_walls(const Point2& p) const {
+  return std::min(distance_to_outline(p), distance_to_ribs(p));
+}
+
+double TankGeometry::distance_to_outline(const Point2& p) const {
   double d = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0, n = outline.size(); i < n; ++i) {
     if (!is_wall_edge(i)) continue;
     d = std::min(d, segment_distance(p, outline[i], outline[(i + 1) % n]));
   }
-  return std::min(d, distance_to_ribs(p));
+  return d;
 }
 
 double TankGeometry::distance_to_ribs(const Point2& p) const {

@@ -405,10 +405,14 @@ BoxFace TankGeometry3::nearest_face(const Point3& p, Point3& inward_normal,
 }
 
 double TankGeometry3::distance_to_walls(const Point3& p) const {
+  return std::min({distance_to_outline(p), distance_to_ribs(p), distance_to_obstacles(p)});
+}
+
+double TankGeometry3::distance_to_outline(const Point3& p) const {
   Point3 normal;
   double d = infinity;
   nearest_face(p, normal, d);
-  return std::min({d, distance_to_ribs(p), distance_to_obstacles(p)});
+  return d;
 }
 
 double TankGeometry3::distance_to_ribs(const Point3& p) const {

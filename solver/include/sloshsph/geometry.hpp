@@ -29,6 +29,7 @@ struct TankGeometry {
   bool inside(const Point2& p) const;
   // Distance from p to the nearest wall (outline edge or rib).
   double distance_to_walls(const Point2& p) const;
+  double distance_to_outline(const Point2& p) const;  // the outline's wall edges only
   double distance_to_ribs(const Point2& p) const;
   // Whether the straight path from a to b crosses a rib (a thin plate: what lies behind it is
   // on its other face).

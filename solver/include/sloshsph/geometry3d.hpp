@@ -85,6 +85,7 @@ struct TankGeometry3 {
   // Distance from p (inside) to the nearest wall: skins, spars, end walls or rib plates
   // (a slot or a hole is no wall).
   double distance_to_walls(const Point3& p) const;
+  double distance_to_outline(const Point3& p) const;  // the box's faces only (nearest_face)
   double distance_to_ribs(const Point3& p) const;
   // Distance from p to the nearest obstacle's surface (from inside one: its depth below the
   // nearest face); infinity with none.

@@ -103,17 +103,18 @@ struct FillSpec {
   std::optional<TaylorGreenField> taylor_green;
 };
 
-// A lattice point closer than this many dx to a wall lies on it (round-off decides which
-// side inside() puts it on): it is never fluid, and with dummy walls it is a dummy.
+// A lattice point closer than this many dx to the outline lies on it (round-off decides which
+// side inside() puts it on): it is never fluid, and with dummy walls it is a dummy
+// (place_boundary_particles measures the same outline distance).
 inline constexpr double on_wall_tolerance = 1e-9;
 
 // Whether a lattice point inside the tank may hold fluid: `clearance` from the walls (from the
-// ribs only without `outline_clearance`), and never on a wall.
+// ribs only without `outline_clearance`), and never on the outline.
 template <class Geometry, class Point>
 bool clear_of_walls(const Geometry& geometry, const FillSpec& spec, const Point& p) {
-  const double walls = geometry.distance_to_walls(p);
-  if (walls < on_wall_tolerance * spec.dx) return false;
-  const double held_from = spec.outline_clearance ? walls : geometry.distance_to_ribs(p);
+  if (geometry.distance_to_outline(p) < on_wall_tolerance * spec.dx) return false;
+  const double held_from =
+      spec.outline_clearance ? geometry.distance_to_walls(p) : geometry.distance_to_ribs(p);
   return held_from >= spec.clearance * (1.0 - 1e-9);
 }
 
