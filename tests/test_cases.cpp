@@ -62,12 +62,15 @@ TEST(WingTankCases, DefaultsAreTheRecommendedSchemeAndTheStudyKeepsItsMethod) {
 // full-resolution run of the case as it stands, so that the peaks users read are those of the
 // gust's high c0, bit for bit.
 TEST(WingTankCases, SoundSpeedDropsComeAfterEveryLoadedSkinsPeak) {
-  for (const char* fill : {"30", "80"}) {
+  // The 30 % run is the same bit for bit with the off-lattice fill fix (its fill has no point
+  // the fix changes); the 80 % one was made again with it.
+  for (const auto& [fill, run] :
+       {std::pair{"30", "whole_c0_drop_1s"}, std::pair{"80", "whole_offlattice_fix"}}) {
     const CaseSpec spec = parse(load_case(std::string("cases/wingtank_") + fill + ".json"));
-    const Json summary = load_json_file(
-        (testing::source_dir() / "reference" / (std::string("wingtank_") + fill + "_adami") /
-         "whole_c0_drop_1s" / "summary.json")
-            .string());
+    const Json summary =
+        load_json_file((testing::source_dir() / "reference" /
+                        (std::string("wingtank_") + fill + "_adami") / run / "summary.json")
+                           .string());
     ASSERT_EQ(summary.at("status"), "finished") << fill;
     double largest = 0.0;
     for (const auto& [skin, peak] : summary.at("peak_skin_pressure").items())
