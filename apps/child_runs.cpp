@@ -46,15 +46,15 @@ std::string self_executable() {
   return error ? std::string("sloshsph") : self.string();
 }
 
-// Starts `sloshsph run` for one run with its output going to the run's run.log.
-pid_t start_child(const BatchOptions& o, const ChildRun& run, int threads) {
+// Starts `sloshsph run` for one run (from the checkpoint `from` unless empty) with its output
+// going to the run's run.log.
+pid_t start_child(const BatchOptions& o, const ChildRun& run, int threads, const fs::path& from) {
   fs::create_directories(run.directory);
   std::vector<std::string> args = {"sloshsph", "run", o.case_file, "--out", run.directory.string()};
   for (const auto& s : o.overrides) args.insert(args.end(), {"--set", s});
   for (const auto& s : run.overrides) args.insert(args.end(), {"--set", s});
   args.insert(args.end(), {"--threads", std::to_string(threads)});
-  const fs::path checkpoint = run.directory / "checkpoint.h5";
-  if (fs::exists(checkpoint)) args.insert(args.end(), {"--from", checkpoint.string()});
+  if (!from.empty()) args.insert(args.end(), {"--from", from.string()});
   const std::string executable = self_executable();
   const std::string log = (run.directory / "run.log").string();
 
@@ -138,23 +138,50 @@ void run_children(const BatchOptions& o, const fs::path& out, const std::string&
     return runs[a].expected_cost > runs[b].expected_cost;
   });
   std::map<pid_t, std::size_t> running;
-  std::size_t next = 0;
+  std::vector<std::size_t> waiting = order;  // not yet started, dearest first
   bool forwarded = false;
+  // Where a run starts: its own checkpoint (an interrupted run continues), the settled state
+  // of the run it settles with, or afresh; nothing yet while that run is still settling.
+  enum class Start { wait, afresh, own_checkpoint, shared_settle };
+  auto start_of = [&runs](const ChildRun& run) {
+    if (fs::exists(run.directory / "checkpoint.h5")) return Start::own_checkpoint;
+    if (!run.settles_with) return Start::afresh;
+    const ChildRun& settler = runs[*run.settles_with];
+    if (fs::exists(settler.directory / "settled.h5")) return Start::shared_settle;
+    return settler.state == "pending" || settler.state == "running" ? Start::wait : Start::afresh;
+  };
   auto launch_more = [&]() {
-    while (!stop.load() && static_cast<int>(running.size()) < jobs && next < runs.size()) {
-      ChildRun& run = runs[order[next++]];
+    for (auto it = waiting.begin();
+         !stop.load() && static_cast<int>(running.size()) < jobs && it != waiting.end();) {
+      ChildRun& run = runs[*it];
       run.summary = read_summary(run.directory);
       if (finished(run.summary)) {
         run.state = "skipped";
         std::printf("  %s: already finished, skipped\n", run.title.c_str());
+        it = waiting.erase(it);
         continue;
       }
-      const bool resuming = fs::exists(run.directory / "checkpoint.h5");
-      running[start_child(o, run, threads)] = static_cast<std::size_t>(&run - runs.data());
-      std::printf("  %s: %s (log in %s)\n", run.title.c_str(),
-                  resuming ? "continuing from checkpoint.h5" : "started",
+      const Start start = start_of(run);
+      if (start == Start::wait) {
+        ++it;
+        continue;
+      }
+      fs::path from;
+      std::string how = "started";
+      if (start == Start::own_checkpoint) {
+        from = run.directory / "checkpoint.h5";
+        how = "continuing from checkpoint.h5";
+      } else if (start == Start::shared_settle) {
+        const ChildRun& settler = runs[*run.settles_with];
+        from = settler.directory / "settled.h5";
+        how = "started from the settled state of " + settler.title;
+      }
+      running[start_child(o, run, threads, from)] = *it;
+      run.state = "running";
+      std::printf("  %s: %s (log in %s)\n", run.title.c_str(), how.c_str(),
                   (run.directory / "run.log").string().c_str());
       std::fflush(stdout);
+      it = waiting.erase(it);
     }
   };
   launch_more();
@@ -167,6 +194,7 @@ void run_children(const BatchOptions& o, const fs::path& out, const std::string&
     int status = 0;
     const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid <= 0) {
+      launch_more();  // a run waiting for another's settled state may start now
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       continue;
     }

@@ -44,7 +44,11 @@ struct ChildRun {
   // The run's cost relative to the batch's others (any unit): run_children starts the dearest
   // first, so that the last to finish is a cheap one.
   double expected_cost = 1.0;
-  // pending, skipped (already finished), finished, failed, interrupted
+  // The run of this batch (its index) whose first phase, a settle, is this run's too: once
+  // that run has written settled.h5, this one starts from it instead of settling again (and
+  // settles itself if that run ends without one).
+  std::optional<std::size_t> settles_with;
+  // pending, running, skipped (already finished), finished, failed, interrupted
   std::string state = "pending";
   int exit_status = 0;
   std::optional<Json> summary;
@@ -53,7 +57,8 @@ struct ChildRun {
 
 // Runs the batch, `jobs` at a time, into o's folder, dearest first (longest processing time
 // first: with 2 jobs and fills 0.2 to 0.9 both finish together, where in the tabled order one
-// waits for the other's 0.9 alone), printing one line per start and end;
+// waits for the other's 0.9 alone), a run that settles with another once that one's settled
+// state is written, printing one line per start and end;
 // `what` opens the first line ("sweep of CASE over 8 fill levels").
 void run_children(const BatchOptions& o, const std::filesystem::path& out, const std::string& what,
                   std::vector<ChildRun>& runs);

@@ -348,8 +348,13 @@ int converge_command(const std::vector<std::string>& args) {
     std::sort(c0s.begin(), c0s.end());
     const Json document = case_document(arguments.batch);
     std::vector<bool> recorded;
-    for (const PhaseSpec& phase : check_case(arguments.batch, {}).phases)
-      recorded.push_back(phase.record);
+    const CaseSpec base = check_case(arguments.batch, {});
+    for (const PhaseSpec& phase : base.phases) recorded.push_back(phase.record);
+    // The settings at one dx differ only in the recorded phases' c0, so a first phase that is a
+    // settle recording nothing is the same for all of them, bit for bit: the dearest (largest
+    // c0, which starts first) settles and the others start from its settled.h5.
+    const bool shared_settle = arguments.c0_list && base.phases.size() > 1 &&
+                               base.phases[0].name == "settle" && !recorded[0];
     for (const double c0 : c0s) {
       for (const double dx : dxs) {
         Setting s;
@@ -380,6 +385,20 @@ int converge_command(const std::vector<std::string>& args) {
       }
       run.directory = out / folder_of(s);
       runs.push_back(run);
+    }
+    if (shared_settle) {
+      for (std::size_t i = 0; i < settings.size(); ++i) {
+        std::optional<std::size_t> settler;
+        for (std::size_t j = 0; j < settings.size(); ++j) {
+          if (settings[j].dx == settings[i].dx &&
+              (!settler || settings[j].c0 > settings[*settler].c0))
+            settler = j;
+        }
+        if (*settler != i) runs[i].settles_with = settler;
+      }
+      std::printf(
+          "the settings at each dx share one settle: the largest c0 settles, the others "
+          "start from its settled.h5\n");
     }
     if (!document.contains("output") || !document["output"].contains("pressures")) {
       std::printf(

@@ -35,7 +35,8 @@ const Command kCommands[] = {
      R"(  sloshsph converge CASE --dx 0.04,0.03,0.02 [--c0 80,160] [--out DIR] [--jobs N]
                     [--threads N] [--set ...]
       Run the case at each dx (and each c0: the sound speed of every phase that records,
-      replacing its c0 changes; a settle keeps the case's), DIR/dx_0.03_c0_80/ ..., N at a
+      replacing its c0 changes; a settle keeps the case's, and is run once per dx: the other
+      c0 start from the largest's settled.h5), DIR/dx_0.03_c0_80/ ..., N at a
       time. converge.csv, converge.md and converge.png give each skin's peak |pressure|, its
       difference to the finest setting, the observed order over three dx, and the wall times.
       Rerun to resume.

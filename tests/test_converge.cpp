@@ -152,6 +152,39 @@ TEST(Converge, EachSoundSpeedIsTheRecordedPhasesAndPressuresAreAddedWhereTheCase
   EXPECT_NE(settle_c0, 45.0);
 }
 
+// At one dx the settings differ only in the gust's c0, so the settle runs once: the largest c0
+// settles and the other starts from its settled.h5 (with 2 jobs, as soon as it is written),
+// to the same figures, bit for bit, as the setting run on its own.
+TEST(Converge, SoundSpeedsAtOneSpacingSettleOnceAndMatchTheStraightRun) {
+  const fs::path out = scratch_dir("converge_shared_settle");
+  const Result result = run_binary(
+      converge_args(out, {"--dx", "0.06", "--c0", "45,30", "--jobs", "2", "--threads", "1"}),
+      out / "converge.log");
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("dx 0.06, c0 45: started ("), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("dx 0.06, c0 30: started from the settled state of dx 0.06, c0 45"),
+            std::string::npos)
+      << result.output;
+  const std::string log = file_text(out / "dx_0.06_c0_30" / "run.log");
+  EXPECT_NE(log.find("continuing from " + (out / "dx_0.06_c0_45" / "settled.h5").string()),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("[settle"), std::string::npos) << log;  // no settle steps of its own
+
+  const fs::path straight = scratch_dir("converge_shared_settle_straight");
+  std::vector<std::string> run_args = {"run", kBox, "--out", straight.string(), "--threads", "1"};
+  run_args.insert(run_args.end(), kShortBox.begin(), kShortBox.end());
+  run_args.insert(run_args.end(),
+                  {"--set", "resolution.dx=0.06", "--set", R"(phases.1.sound_speed={"c0":30})"});
+  ASSERT_EQ(run_binary(run_args, straight / "log").status, 0);
+  EXPECT_EQ(file_text(out / "dx_0.06_c0_30" / "pressures.csv"),
+            file_text(straight / "pressures.csv"));
+  const Json shared = Json::parse(file_text(out / "dx_0.06_c0_30" / "summary.json"));
+  const Json alone = Json::parse(file_text(straight / "summary.json"));
+  EXPECT_EQ(shared["steps"], alone["steps"]);
+  EXPECT_EQ(shared["peak_skin_pressure"], alone["peak_skin_pressure"]);
+}
+
 TEST(Converge, AnInterruptedStudyContinuesItsRunsFromTheirCheckpoints) {
   const fs::path out = scratch_dir("converge_stopped");
   const fs::path straight = scratch_dir("converge_straight");
