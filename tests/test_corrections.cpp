@@ -316,6 +316,43 @@ TEST(ParticleShifting, KeepsStillWaterAndTheCentreOfGravityAndBoundsTheShift) {
   }
 }
 
+// With the velocity correction (Lind et al. 2012), a linear velocity field v = v0 + G x is
+// carried to the shifted positions: inside the block, where the corrected gradient is exact,
+// v - G x after the shift is one vector for every moved particle (v0 less the mean change
+// that keeps the momentum), and the total momentum is the one before.
+TEST(ParticleShifting, VelocityCorrectionCarriesALinearFieldAndKeepsTheMomentum) {
+  ModelParameters model = corrected_model(false, true);
+  model.shifting = true;
+  model.shifting_corrects_velocity = true;
+  const int nx = 24, ny = 20;
+  SimulationState<2> s = testing::jittered_block(9, model, nx, ny, 0.5, 0.0);
+  Mat<2> gradient;
+  gradient << 3.0, -1.0, 2.0, 0.5;
+  const Vec<2> v0(2.0, -1.0);
+  for (std::size_t a = 0; a < s.fluid.size(); ++a)
+    s.fluid.velocity[a] = v0 + gradient * s.fluid.position[a];
+  RateEvaluator<2> rates(model);
+  CellList<2> cells;
+  cells.build(s.fluid.position, model.support());
+  rates.build_neighbours(s.fluid, cells);
+  const ParticleSet<2> before = s.fluid;
+  rates.shift_positions(s.fluid, 1e-4);
+  Vec<2> momentum_before = Vec<2>::Zero(), momentum_after = Vec<2>::Zero();
+  std::vector<Vec<2>> offsets;  // v - G x of the moved particles deep inside
+  for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+    momentum_before += before.mass[a] * before.velocity[a];
+    momentum_after += s.fluid.mass[a] * s.fluid.velocity[a];
+    const bool moved = s.fluid.position[a] != before.position[a];
+    if (moved && deep_inside(before.position[a], model, nx, ny, 3.0))
+      offsets.push_back(s.fluid.velocity[a] - gradient * s.fluid.position[a]);
+  }
+  ASSERT_GT(offsets.size(), 50u);  // moved: without the correction the spread is G dr
+  double spread = 0.0;
+  for (const Vec<2>& o : offsets) spread = std::max(spread, (o - offsets.front()).norm());
+  EXPECT_LT(spread, 1e-10);
+  EXPECT_LT((momentum_after - momentum_before).norm(), 1e-12 * momentum_before.norm());
+}
+
 // A square lattice at rest density (no pressure) moving with v = (y^2, x^2 + y^2), whose
 // Laplacian is (2, 4): Morris's viscous operator returns nu (2, 4) times the lattice's moment
 // m_a / 2 (0.99984 at h = 1.3 dx, 0.9952 at 1.5 dx), the renormalised one nu (2, 4) to

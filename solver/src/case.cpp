@@ -901,6 +901,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
         shifting.number("coefficient", 2.0, Range{0.0, 10.0, true, false});
     spec.model.shifting_max_over_dx =
         shifting.number("max_over_dx", 0.05, Range{0.0, 0.5, true, false});
+    spec.model.shifting_corrects_velocity = shifting.boolean("correct_velocity", false);
     shifting.finish();
     physics.finish();
   }

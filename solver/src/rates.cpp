@@ -608,6 +608,8 @@ double RateEvaluator<Dim>::shift_positions(ParticleSet<Dim>& fluid, double dt) {
   // still water keeps its lattice; the shift scales with the distance the flow moves it.
   const double scale = model_.shifting_coefficient * model_.h * dt;
   shift_.assign(n, VecD::Zero());
+  const bool correct_velocity = model_.shifting_corrects_velocity;
+  if (correct_velocity) velocity_gradient_.assign(n, Mat<Dim>::Zero());
   const Kernel<Dim> kernel_variant = make_kernel<Dim>(model_.kernel, model_.h);
   std::visit(
       [&](const auto& k) {
@@ -620,6 +622,7 @@ double RateEvaluator<Dim>::shift_positions(ParticleSet<Dim>& fluid, double dt) {
             if (!(smallest_moment_[a] > isolated)) continue;
             const auto list = neighbours_.of(a);
             VecD concentration = VecD::Zero(), plain = VecD::Zero();
+            Mat<Dim> velocity_sum = Mat<Dim>::Zero();  // sum_b V_b (v_b - v_a) (x) grad W_ab
             // The free-surface region: a cut support here or at a neighbour (within 2h of the
             // surface, where the kernel sum's gradient would push particles outward).
             bool near_surface = smallest_moment_[a] < surface;
@@ -634,7 +637,10 @@ double RateEvaluator<Dim>::shift_positions(ParticleSet<Dim>& fluid, double dt) {
               const double ratio2 = ratio * ratio;
               concentration += (1.0 + 0.2 * ratio2 * ratio2) * gradient;
               plain += gradient;
+              if (correct_velocity)
+                velocity_sum += (fluid.velocity[b] - fluid.velocity[a]) * gradient.transpose();
             }
+            if (correct_velocity) velocity_gradient_[a] = velocity_sum * correction_[a].transpose();
             VecD dr = -(scale * fluid.velocity[a].norm()) * concentration;
             if (near_surface) {
               // Outward normal: against the corrected gradient of the kernel sum.
@@ -664,12 +670,26 @@ double RateEvaluator<Dim>::shift_positions(ParticleSet<Dim>& fluid, double dt) {
   }
   if (mass > 0.0) mean /= mass;
   double largest = 0.0;
+  VecD momentum_change = VecD::Zero();
   for (std::size_t a = 0; a < n; ++a) {
     if (shift_[a] == VecD::Zero()) continue;
     const VecD dr = shift_[a] - mean;
     fluid.position[a] += dr;
     if (!density_gradient_.empty()) fluid.density[a] += density_gradient_[a].dot(dr);
+    if (correct_velocity) {
+      const VecD dv = velocity_gradient_[a] * dr;
+      fluid.velocity[a] += dv;
+      momentum_change += fluid.mass[a] * dv;
+    }
     largest = std::max(largest, dr.norm());
+  }
+  if (correct_velocity && mass > 0.0) {
+    // The Taylor terms do not sum to zero on disordered particles: the moved ones give back
+    // their mean change, so the total momentum is the one before the shift.
+    const VecD mean_change = momentum_change / mass;
+    for (std::size_t a = 0; a < n; ++a) {
+      if (shift_[a] != VecD::Zero()) fluid.velocity[a] -= mean_change;
+    }
   }
   return largest;
 }

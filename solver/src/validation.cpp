@@ -591,14 +591,17 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
   } else if (metric == "full_compartment") {
     full_compartment_outcome(summary, out);
   } else if (metric == "sloshing_period") {
+    // The period of a damped cosine fitted from a quarter period on (as sloshing_damping): the
+    // count of mean crossings is biased when the amplitude decays over the record.
     const auto columns = read_columns(directory / "cog.csv", {"t", "x"});
-    const double period = oscillation_period(columns[0], columns[1]);
     const auto [c0, still_depth, reference] = lowest_mode();
+    const double period =
+        fit_damped_oscillation(columns[0], columns[1], 0.25 * reference).period;
     // The incompressible fluid's for comparison.
     const double incompressible = sloshing_period_reference(g, width, depth);
     out.error = std::abs(period - reference) / reference;
     out.detail = format(
-        "period %.5f s vs %.5f s from omega^2 = g m tanh(m h), m^2 = k^2 - omega^2 / c0^2, "
+        "fitted period %.5f s vs %.5f s from omega^2 = g m tanh(m h), m^2 = k^2 - omega^2 / c0^2, "
         "h = %.5f m",
         period, reference, still_depth);
     out.detail +=

@@ -51,6 +51,11 @@ struct ModelParameters {
   bool shifting = false;
   double shifting_coefficient = 2.0;  // A
   double shifting_max_over_dx = 0.05;
+  // Carry each shifted particle's velocity to its new position by the first-order Taylor term
+  // v += (grad v) . dr with the corrected gradient (Lind et al. 2012, section 3.3): without it
+  // the shift diffuses momentum like a numerical viscosity. The mass-weighted mean change is
+  // taken out so the momentum stays.
+  bool shifting_corrects_velocity = false;
   // Renormalised laminar viscosity (forces.hpp, ViscousCorrection): full where the smallest
   // eigenvalue of the moment matrix M is at or above viscous_correction_full_above (a complete
   // support; 1.01 inside a lattice), Morris's operator at or below viscous_correction_none_below.

@@ -89,8 +89,10 @@ class RateEvaluator {
  public:
   // Particle shifting (model.shifting): moves fluid positions by the delta+-SPH shift computed
   // from the current pair list and corrections, corrects each density to its new position
-  // (rho += <grad rho> . dr), leaves velocities and masses alone (momentum and mass unchanged)
-  // and takes out the mass-weighted mean shift (the centre of gravity does not move). The
+  // (rho += <grad rho> . dr), leaves masses alone and velocities too unless
+  // model.shifting_corrects_velocity (then v += (grad v) . dr less its mass-weighted mean, so
+  // the momentum is unchanged either way), and takes out the mass-weighted mean shift (the
+  // centre of gravity does not move). The
   // pair list must be refreshed afterwards. Returns the largest shift.
   double shift_positions(ParticleSet<Dim>& fluid, double dt);
 
@@ -109,6 +111,7 @@ class RateEvaluator {
   std::vector<double> support_weight_;   // KernelCorrection::weight
   std::vector<double> smallest_moment_;  // smallest eigenvalue of M (free-surface detection)
   std::vector<Vec<Dim>> shift_;
+  std::vector<Mat<Dim>> velocity_gradient_;  // shifting's velocity correction
   std::vector<Vec<Dim>> density_gradient_;
   ViscousMoments<Dim> viscous_moments_;
   std::vector<double> viscous_scale_;
