@@ -972,7 +972,16 @@ std::vector<ProfileBin> pressure_profile(const TankGeometryOf<Dim>& geometry,
   std::vector<ProfileBin> out(static_cast<std::size_t>(bins));
   if (fluid.size() == 0) return out;
   const double dx_estimate = std::pow(fluid.mass[0] / rho0, 1.0 / Dim);
-  surface += 0.5 * dx_estimate;
+  // The still level from the top row's mean height, not its highest particle: after
+  // hydrostatic_kc's settle the highest stands about 0.06 mm above the row's mean at dx = 5 and
+  // 10 mm alike (a ripple, not a fraction of dx), which put a resolution-independent -0.13 %
+  // into the top bin.
+  double top_row = 0.0;
+  std::size_t in_top_row = 0;
+  for (const auto& p : fluid.position) {
+    if (p.y() > surface - 0.5 * dx_estimate) top_row += p.y(), ++in_top_row;
+  }
+  surface = top_row / static_cast<double>(in_top_row) + 0.5 * dx_estimate;
   const double low = bottom + 3.0 * h, high = surface - 3.0 * h;
   if (high <= low) return out;
   for (std::size_t i = 0; i < fluid.size(); ++i) {

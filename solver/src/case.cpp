@@ -898,7 +898,7 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     ConfigNode shifting = physics.child("shifting");
     spec.model.shifting = shifting.boolean("enabled", false);
     spec.model.shifting_coefficient =
-        shifting.number("coefficient", 2.0, Range{0.0, 10.0, true, false});
+        shifting.number("coefficient", 2.0, Range{0.0, 50.0, true, false});
     spec.model.shifting_max_over_dx =
         shifting.number("max_over_dx", 0.05, Range{0.0, 0.5, true, false});
     spec.model.shifting_corrects_velocity = shifting.boolean("correct_velocity", false);
