@@ -161,10 +161,10 @@ TEST(SloshingReference, CompressibleDispersionRelation) {
   EXPECT_NEAR(at15 / at30, 4.0, 0.05);
 }
 
-// The damped-cosine fit behind the sloshing_damping and sloshing_period metrics: it recovers period and decay of a
-// synthetic record from a quarter period on, with an offset and a start-up wiggle before it,
-// and with a faster mode of 5 % of the amplitude on top (a higher sloshing mode) it misses the
-// decay by 7 % (the bound: 10 %). A record that does not oscillate gives NaN.
+// The damped-cosine fit behind the sloshing_damping and sloshing_period metrics: it recovers period
+// and decay of a synthetic record from a quarter period on, with an offset and a start-up wiggle
+// before it, and with a faster mode of 5 % of the amplitude on top (a higher sloshing mode) it
+// misses the decay by 7 % (the bound: 10 %). A record that does not oscillate gives NaN.
 TEST(DampedOscillationFit, RecoversPeriodAndDecay) {
   const double omega = 5.3, rate = 0.07, start = 0.3;
   std::vector<double> t, x, mixed;

@@ -595,8 +595,7 @@ ValidationOutcome evaluate_validation(const std::string& metric, const Point2& i
     // count of mean crossings is biased when the amplitude decays over the record.
     const auto columns = read_columns(directory / "cog.csv", {"t", "x"});
     const auto [c0, still_depth, reference] = lowest_mode();
-    const double period =
-        fit_damped_oscillation(columns[0], columns[1], 0.25 * reference).period;
+    const double period = fit_damped_oscillation(columns[0], columns[1], 0.25 * reference).period;
     // The incompressible fluid's for comparison.
     const double incompressible = sloshing_period_reference(g, width, depth);
     out.error = std::abs(period - reference) / reference;
