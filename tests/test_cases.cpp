@@ -54,7 +54,7 @@ TEST(WingTankCases, DefaultsAreTheRecommendedSchemeAndTheStudyKeepsItsMethod) {
     EXPECT_EQ(*study.fill.fraction, *recommended.fill.fraction) << fill;
   }
   EXPECT_EQ(parse(load_case("cases/wingtank_80.json")).phases[1].sound_speed, 200.0);
-  EXPECT_EQ(parse(load_case("cases/wingtank_30.json")).phases[1].sound_speed, 350.0);
+  EXPECT_EQ(parse(load_case("cases/wingtank_30.json")).phases[1].sound_speed, 300.0);
 }
 
 // The wing-tank gusts lower c0 once the slams are over: every change must come after the
@@ -62,10 +62,9 @@ TEST(WingTankCases, DefaultsAreTheRecommendedSchemeAndTheStudyKeepsItsMethod) {
 // full-resolution run of the case as it stands, so that the peaks users read are those of the
 // gust's high c0, bit for bit.
 TEST(WingTankCases, SoundSpeedDropsComeAfterEveryLoadedSkinsPeak) {
-  // The 30 % run is the same bit for bit with the off-lattice fill fix (its fill has no point
-  // the fix changes); the 80 % one was made again with it.
+  // Both runs with the off-lattice fill fix; the 30 % one at the gust's 300 m/s.
   for (const auto& [fill, run] :
-       {std::pair{"30", "whole_c0_drop_1s"}, std::pair{"80", "whole_offlattice_fix"}}) {
+       {std::pair{"30", "whole_c0_300"}, std::pair{"80", "whole_offlattice_fix"}}) {
     const CaseSpec spec = parse(load_case(std::string("cases/wingtank_") + fill + ".json"));
     const Json summary =
         load_json_file((testing::source_dir() / "reference" /
@@ -84,6 +83,14 @@ TEST(WingTankCases, SoundSpeedDropsComeAfterEveryLoadedSkinsPeak) {
     }
     EXPECT_GE(loaded, 9) << fill;
     const PhaseSpec& gust = spec.phases.at(1);
+    // The run is of the case as it stands: the same gust c0 and changes.
+    const Json resolved =
+        load_json_file((testing::source_dir() / "reference" /
+                        (std::string("wingtank_") + fill + "_adami") / run / "resolved.json")
+                           .string());
+    const Json& run_c0 = resolved.at("phases").at(1).at("sound_speed");
+    EXPECT_EQ(run_c0.at("c0").get<double>(), gust.sound_speed) << fill;
+    ASSERT_EQ(run_c0.at("changes").size(), gust.sound_speed_changes.size()) << fill;
     ASSERT_FALSE(gust.sound_speed_changes.empty()) << fill;
     for (const auto& change : gust.sound_speed_changes) {
       EXPECT_GT(change.at, last_loaded_peak) << fill;
