@@ -11,6 +11,7 @@
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/forces.hpp"
+#include "sloshsph/geometry.hpp"
 #include "sloshsph/integrator.hpp"
 #include "test_blocks.hpp"
 
@@ -129,6 +130,40 @@ TEST(Forces, TaitHydrostaticPressureSolvesDpDdEqualsRhoG) {
     EXPECT_NEAR(slope, g * eos.density(p), 1e-6 * slope) << d;
     EXPECT_NEAR(p / (rho0 * g * d) - 1.0, g * d / (2.0 * c0 * c0), 0.05 * g * d / (c0 * c0)) << d;
   }
+}
+
+// The profile's reference surface is the top row's mean height plus dx / 2: one particle of
+// the top row of 40 lifted by 0.2 dx (a ripple's crest) moves the reference of an exactly
+// hydrostatic lattice by rho0 g 0.2 dx / 40 (0.49 Pa), where the highest particle's height
+// would move it by rho0 g 0.2 dx (19.6 Pa, 5 % of the top bin's pressure here).
+TEST(Forces, HydrostaticProfileMeasuresDepthFromTheTopRowsMeanHeight) {
+  const double rho0 = 1000.0, c0 = 31.3, g = 9.81, dx = 0.01, h = 1.3 * dx;
+  BoxTankSpec box;
+  box.width = 0.4;
+  box.height = 0.6;
+  const TankGeometry geometry = make_box_tank(box);
+  const int nx = 40, ny = 50;
+  const double surface = ny * dx;
+  ParticleSet<2> fluid;
+  fluid.resize(static_cast<std::size_t>(nx * ny));
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const std::size_t k = static_cast<std::size_t>(i * ny + j);
+      fluid.position[k] = Vec<2>((i + 0.5) * dx, (j + 0.5) * dx);
+      fluid.pressure[k] = tait_hydrostatic_pressure(rho0, c0, g, surface - fluid.position[k].y());
+      fluid.mass[k] = rho0 * dx * dx;
+      fluid.density[k] = rho0;
+    }
+  }
+  fluid.position[static_cast<std::size_t>(20 * ny + ny - 1)].y() += 0.2 * dx;  // in the top row
+  const auto bins = pressure_profile(geometry, fluid, rho0, g, h, 10, c0);
+  int used = 0;
+  for (const auto& b : bins) {
+    if (b.count == 0) continue;
+    ++used;
+    EXPECT_NEAR(b.pressure, b.hydrostatic, 0.1 * rho0 * g * 0.2 * dx) << "at y = " << b.y;
+  }
+  EXPECT_GE(used, 8);
 }
 
 TEST(Forces, LennardJonesRepelsInsideR0Only) {

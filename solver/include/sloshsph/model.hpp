@@ -52,8 +52,8 @@ struct ModelParameters {
   double shifting_coefficient = 2.0;  // A
   double shifting_max_over_dx = 0.05;
   // Carry each shifted particle's velocity to its new position by the first-order Taylor term
-  // v += (grad v) . dr with the corrected gradient (Lind et al. 2012, section 3.3): without it
-  // the shift diffuses momentum like a numerical viscosity. The mass-weighted mean change is
+  // v += (grad v) . dr with the corrected gradient (Lind et al. 2012): without it a particle
+  // keeps the velocity of the place it left. The moved particles' mass-weighted mean change is
   // taken out so the momentum stays.
   bool shifting_corrects_velocity = false;
   // Renormalised laminar viscosity (forces.hpp, ViscousCorrection): full where the smallest
