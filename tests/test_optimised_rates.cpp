@@ -230,5 +230,61 @@ TEST(OptimisedRates, AntuonoDiffusionLanesMatchTheStraightforwardSum) {
   EXPECT_GT(cut, 20u) << "cut supports at its edges";
 }
 
+// The density rate reads the kernel factors the acceleration wrote at the same positions
+// (PairFactorCache): bit for bit what it computes itself, with new velocities as after a half
+// kick; and once the positions move and the list is refreshed, the factors are computed anew.
+TEST(OptimisedRates, DensityRateReusesTheAccelerationsKernelFactorsBitForBit) {
+  for (const DiffusionForm form : {DiffusionForm::molteni_colagrossi, DiffusionForm::antuono}) {
+    ModelParameters model = block_model(KernelType::cubic_spline, true);
+    model.diffusion_form = form;
+    SimulationState<2> s = block_with_walls(15, model);
+    const Vec<2> body_force(-0.8, -9.81);
+    const double skin = 0.2 * model.h;
+    CellList<2> fluid_cells, wall_cells;
+    fluid_cells.build(s.fluid.position, model.support() + skin,
+                      Integrator<2>::fluid_cells_per_support);
+    RateEvaluator<2> rates(model);
+    wall_cells.build(s.walls.position, rates.wall_interaction_radius());
+    rates.build_neighbours(s.fluid, fluid_cells, skin);
+
+    // The density rate of a fresh evaluator on the same state: its own factors.
+    auto fresh_density_rates = [&](SimulationState<2> copy) {
+      CellList<2> cells;
+      cells.build(copy.fluid.position, model.support(), Integrator<2>::fluid_cells_per_support);
+      RateEvaluator<2> own(model);
+      own.build_neighbours(copy.fluid, cells);
+      own.evaluate_density_rate(copy.fluid, body_force);
+      return copy.fluid.density_rate;
+    };
+    const char* what = form == DiffusionForm::antuono ? "antuono" : "molteni-colagrossi";
+
+    rates.evaluate_acceleration(s.fluid, s.walls, wall_cells, body_force);
+    for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+      s.fluid.velocity[a] += 1e-3 * s.fluid.acceleration[a];
+    }
+    rates.evaluate_density_rate(s.fluid, body_force);
+    const std::vector<double> expected = fresh_density_rates(s);
+    for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+      ASSERT_EQ(s.fluid.density_rate[a], expected[a]) << what << ": particle " << s.fluid.id[a];
+    }
+
+    // Moved (well within the skin) and refreshed: the old factors must not be used.
+    const double shift = 0.02 * model.h;
+    for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+      s.fluid.position[a] += Vec<2>(shift * std::sin(3.0 * a), shift * std::cos(5.0 * a));
+    }
+    ASSERT_FALSE(rates.neighbours_need_rebuild(s.fluid));
+    rates.refresh_neighbours(s.fluid);
+    rates.evaluate_density_rate(s.fluid, body_force);
+    const std::vector<double> moved = fresh_density_rates(s);
+    std::size_t changed = 0;
+    for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+      ASSERT_EQ(s.fluid.density_rate[a], moved[a]) << what << ": moved particle " << s.fluid.id[a];
+      changed += moved[a] != expected[a];
+    }
+    EXPECT_GT(changed, s.fluid.size() / 2) << what << ": the move should change the rates";
+  }
+}
+
 }  // namespace
 }  // namespace sloshsph

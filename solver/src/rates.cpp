@@ -260,6 +260,26 @@ struct LaneExtras {
   const double* viscous_scale = nullptr;  // ViscousCorrection's scale, or null
 };
 
+}  // namespace
+
+void PairFactorCache::resize_for(const NeighbourList<2>& list) {
+  const std::size_t n = list.particle_count();
+  start_.resize(n);
+  std::size_t slots = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    start_[a] = slots;
+    slots += (list.of(a).count + lane_count - 1) / lane_count * lane_count;
+  }
+  // Room to align; grown by an eighth at a time (resize alone would double the capacity).
+  if (slots + lane_count > storage_.capacity()) storage_.reserve(slots + lane_count + slots / 8);
+  storage_.resize(slots + lane_count);
+  const std::size_t misalignment = reinterpret_cast<std::uintptr_t>(storage_.data()) % 32;
+  base_ = storage_.data() + (misalignment ? (32 - misalignment) / sizeof(double) : 0);
+  current = false;
+}
+
+namespace {
+
 namespace baseline {
 #define SLOSHSPH_LANES_AVX2 0
 #include "rates_lanes.inc"
@@ -280,16 +300,16 @@ namespace avx2 {
 template <Dissipation Damping, bool Laminar, bool Corrected, class Factor>
 void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const LaneExtras& extras, const FluidMomentumTerms& c,
-                        const Factor& kernel, Vec<2>* out) {
+                        const Factor& kernel, PairFactorCache& factors, Vec<2>* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
     avx2::acceleration_range<Damping, Laminar, Corrected>(first, last, list, packed, extras, c,
-                                                          kernel, out);
+                                                          kernel, factors, out);
     return;
   }
 #endif
   baseline::acceleration_range<Damping, Laminar, Corrected>(first, last, list, packed, extras, c,
-                                                            kernel, out);
+                                                            kernel, factors, out);
 }
 
 template <bool Viscous, class Factor>
@@ -305,19 +325,20 @@ void moment_range(std::size_t first, std::size_t last, const NeighbourList<2>& l
   baseline::moment_range<Viscous>(first, last, list, packed, viscous, kernel, out);
 }
 
-template <DiffusionLoop Diffuse, class Factor>
+template <DiffusionLoop Diffuse, bool Cached, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const double* gradient, const DensityTerms& c,
-                        const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
+                        const Vec<2>& hydrostatic_gradient, const Factor& kernel,
+                        const PairFactorCache& factors, double* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
-    avx2::density_rate_range<Diffuse>(first, last, list, packed, gradient, c, hydrostatic_gradient,
-                                      kernel, out);
+    avx2::density_rate_range<Diffuse, Cached>(first, last, list, packed, gradient, c,
+                                              hydrostatic_gradient, kernel, factors, out);
     return;
   }
 #endif
-  baseline::density_rate_range<Diffuse>(first, last, list, packed, gradient, c,
-                                        hydrostatic_gradient, kernel, out);
+  baseline::density_rate_range<Diffuse, Cached>(first, last, list, packed, gradient, c,
+                                                hydrostatic_gradient, kernel, factors, out);
 }
 
 // Fills the packed rows from fluid: positions, velocities, masses and densities, and with
@@ -450,12 +471,14 @@ void RateEvaluator<Dim>::refresh_neighbours(const ParticleSet<Dim>& fluid) {
   if constexpr (Dim == 2) {
     if (cpu_has_avx2()) {
       neighbours_.refresh(fluid.position, model_.support(), avx2::compact_candidates);
+      pair_factor_slots_current_ = pair_factors_.current = false;
       update_corrections(fluid);
       return;
     }
   }
 #endif
   neighbours_.refresh(fluid.position, model_.support());
+  pair_factor_slots_current_ = pair_factors_.current = false;
   update_corrections(fluid);
 }
 
@@ -741,6 +764,8 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
       if (renormalised && n > 0) gradient = density_gradient_.front().data();
     }
   }
+  // The acceleration's kernel factors, when it has run on this list (so at these positions).
+  const bool cached = packed && pair_factors_.current;
 
   auto run = [&]<DiffusionLoop Loop>(const auto& kernel) {
   // Chunks go to whichever thread is free: each writes only its own particles, so the
@@ -754,8 +779,14 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                                                 hydrostatic_gradient, kernel, box_);
         }
       } else if constexpr (Dim == 2) {
-        density_rate_range<Loop>(first, last, neighbours_, packed, gradient, terms,
-                                 hydrostatic_gradient, kernel, density_rate);
+        if (cached) {
+          density_rate_range<Loop, true>(first, last, neighbours_, packed, gradient, terms,
+                                         hydrostatic_gradient, kernel, pair_factors_, density_rate);
+        } else {
+          density_rate_range<Loop, false>(first, last, neighbours_, packed, gradient, terms,
+                                          hydrostatic_gradient, kernel, pair_factors_,
+                                          density_rate);
+        }
       } else {
         for (std::size_t a = first; a < last; ++a) {
           density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,
@@ -809,7 +840,11 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   const double* rho = fluid.density.data();
   const double* packed = nullptr;
   if constexpr (Dim == 2) {
-    if (lanes) packed = pack_rows<true>(fluid, packed_);
+    if (lanes) {
+      packed = pack_rows<true>(fluid, packed_);
+      if (!pair_factor_slots_current_) pair_factors_.resize_for(neighbours_);
+      pair_factor_slots_current_ = true;
+    }
   }
   if (!lanes) {  // the one-pair-at-a-time loops read these
     pressure_over_rho2_.resize(n);
@@ -922,10 +957,10 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
                                           viscous_corrected ? viscous_scale_.data() : nullptr};
                   if (corrected) {
                     acceleration_range<A, L, true>(first, last, neighbours_, packed, extras, terms,
-                                                   kernel, out);
+                                                   kernel, pair_factors_, out);
                   } else {
                     acceleration_range<A, L, false>(first, last, neighbours_, packed, extras, terms,
-                                                    kernel, out);
+                                                    kernel, pair_factors_, out);
                   }
                 }
               } else if (periodic) {
@@ -945,6 +980,7 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
         });
       },
       kernel_variant);
+  pair_factors_.current = lanes;
 
   // The same Lennard-Jones pairs seen from the wall side: the reaction on each wall particle,
   // summed serially in fluid order (few contacts; the order does not depend on the threads).

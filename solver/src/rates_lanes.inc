@@ -108,7 +108,7 @@ template <bool Padded, Dissipation Damping, bool Laminar, bool Corrected, class 
 SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, const double* packed,
                                       const LaneExtras& extras, std::size_t a,
                                       const FluidMomentumTerms& terms, const Factor& kernel,
-                                      Lanes& ax, Lanes& ay) {
+                                      double* factor_out, Lanes& ax, Lanes& ay) {
   PairScalars<Lanes> p;
   Lanes xb, yb, vxb, vyb;
   gather_half(packed, g, 0, xb, yb, vxb, vyb);
@@ -118,6 +118,7 @@ SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, c
   p.r2 = rx * rx + ry * ry;
   kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
   if constexpr (Padded) p.factor *= g.keep;
+  std::memcpy(factor_out, &p.factor, sizeof(Lanes));  // for the next density rate (PairFactors)
   p.v_dot_r = vx * rx + vy * ry;
   broadcast(row_a[packed_rho], p.rho_a);
   broadcast(row_a[packed_pressure], p.pressure_a);
@@ -169,10 +170,12 @@ SLOSHSPH_INLINE void gather_gradients(const double* gradient, const PairGroup& g
 // One group's pairs through the density terms (forces.hpp), added to the lanes of rate. The
 // hydrostatic loop subtracts (gx, gy) . r_ab; the renormalised one (G_a + G_b) . r_ab / 2 with
 // G_a = (gx, gy), weighted by the smaller support weight.
-template <bool Padded, DiffusionLoop Diffuse, class Factor>
+// Cached: the group's factors (padding included) from the acceleration loop at these positions.
+template <bool Padded, DiffusionLoop Diffuse, bool Cached, class Factor>
 SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, const double* packed,
                                    const double* gradient, const DensityTerms& terms, double gx,
-                                   double gy, const Factor& kernel, Lanes& rate) {
+                                   double gy, const Factor& kernel, const double* cached_factor,
+                                   Lanes& rate) {
   PairScalars<Lanes> p;
   Lanes xb, yb, vxb, vyb, weight_b;
   gather_half(packed, g, 0, xb, yb, vxb, vyb);
@@ -180,8 +183,12 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, cons
   const Lanes rx = row_a[packed_x] - xb, ry = row_a[packed_y] - yb;
   const Lanes vx = row_a[packed_vx] - vxb, vy = row_a[packed_vy] - vyb;
   p.r2 = rx * rx + ry * ry;
-  kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
-  if constexpr (Padded) p.factor *= g.keep;
+  if constexpr (Cached) {
+    std::memcpy(&p.factor, cached_factor, sizeof(Lanes));
+  } else {
+    kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
+    if constexpr (Padded) p.factor *= g.keep;
+  }
   p.v_dot_r = vx * rx + vy * ry;
   rate += terms.continuity.density_rate(p);
   if constexpr (Diffuse == DiffusionLoop::hydrostatic) {
@@ -251,26 +258,28 @@ void moment_range(std::size_t first, std::size_t last, const NeighbourList<2>& l
 }
 
 // Accelerations from the fluid pairs (no body force, no walls) of particles [first, last).
+// Each pair's kernel factor goes to factors.of(a) (PairFactors), for the next density rate.
 template <Dissipation Damping, bool Laminar, bool Corrected, class Factor>
 void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const LaneExtras& extras, const FluidMomentumTerms& c,
-                        const Factor& kernel, Vec<2>* out) {
+                        const Factor& kernel, PairFactorCache& factors, Vec<2>* out) {
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
     const Index self = static_cast<Index>(a);
     const double* row_a = packed + packed_row * a;
+    double* factor_out = factors.of(a);
     Lanes ax = {}, ay = {};
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
       accelerate_group<false, Damping, Laminar, Corrected>(g, row_a, packed, extras, a, c, kernel,
-                                                           ax, ay);
+                                                           factor_out + k, ax, ay);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
       accelerate_group<true, Damping, Laminar, Corrected>(g, row_a, packed, extras, a, c, kernel,
-                                                          ax, ay);
+                                                          factor_out + k, ax, ay);
     }
     out[a] = Vec<2>(lane_sum(ax), lane_sum(ay));
   }
@@ -281,10 +290,12 @@ void acceleration_range(std::size_t first, std::size_t last, const NeighbourList
 
 // Density rates from the fluid pairs of particles [first, last).
 // gradient: the renormalised density gradients (x, y per particle) of the renormalised loop.
-template <DiffusionLoop Diffuse, class Factor>
+// Cached: the kernel factors are read from factors (the acceleration loop's at these positions).
+template <DiffusionLoop Diffuse, bool Cached, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const double* gradient, const DensityTerms& c,
-                        const Vec<2>& hydrostatic_gradient, const Factor& kernel, double* out) {
+                        const Vec<2>& hydrostatic_gradient, const Factor& kernel,
+                        const PairFactorCache& factors, double* out) {
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
@@ -296,15 +307,19 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
       gx = gradient[2 * a];
       gy = gradient[2 * a + 1];
     }
+    const double* cached = nullptr;
+    if constexpr (Cached) cached = factors.of(a);
     Lanes rate = {};
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      density_group<false, Diffuse>(g, row_a, packed, gradient, c, gx, gy, kernel, rate);
+      density_group<false, Diffuse, Cached>(g, row_a, packed, gradient, c, gx, gy, kernel,
+                                            Cached ? cached + k : nullptr, rate);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
-      density_group<true, Diffuse>(g, row_a, packed, gradient, c, gx, gy, kernel, rate);
+      density_group<true, Diffuse, Cached>(g, row_a, packed, gradient, c, gx, gy, kernel,
+                                           Cached ? cached + k : nullptr, rate);
     }
     out[a] = lane_sum(rate);
   }

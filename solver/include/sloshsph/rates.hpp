@@ -21,6 +21,26 @@
 
 namespace sloshsph {
 
+// The 2-D lane loops' kernel factors (dW/dr) / r of every listed pair, in each particle's
+// padded groups of four (slots from a multiple of four). The acceleration writes them; the
+// density rate that follows at the same positions and list (the next step's, in the
+// integrator's kick-drift-kick) reads them instead of a square root, a division and the
+// kernel's polynomial per pair: the same numbers, so the same results bit for bit.
+class PairFactorCache {
+ public:
+  // Slots for each particle's listed pairs, padded to whole groups; forgets the factors.
+  void resize_for(const NeighbourList<2>& list);
+  double* of(std::size_t a) { return base_ + start_[a]; }
+  const double* of(std::size_t a) const { return base_ + start_[a]; }
+  // True once the factors of the current list's pairs have been written.
+  bool current = false;
+
+ private:
+  std::vector<double> storage_;
+  std::vector<std::size_t> start_;
+  double* base_ = nullptr;  // storage_ aligned to 32 bytes
+};
+
 template <int Dim>
 class RateEvaluator {
  public:
@@ -104,7 +124,9 @@ class RateEvaluator {
   // 2-D: one 64-byte row per fluid particle (x, v, m, rho, P / rho^2, 1 / rho), so that the
   // lane loops read each neighbour with two loads. 3-D: P / rho^2 and 1 / rho arrays.
   std::vector<double> packed_;
-  std::vector<double> moment_sums_;  // 2-D correction pass: six sums per particle
+  PairFactorCache pair_factors_;
+  bool pair_factor_slots_current_ = false;  // sized for the list since its last refresh
+  std::vector<double> moment_sums_;         // 2-D correction pass: six sums per particle
   std::vector<double> pressure_over_rho2_;
   std::vector<double> inverse_density_;
   std::vector<Mat<Dim>> correction_;
