@@ -122,6 +122,11 @@ void register_stages(StageFixture& f) {
     x.rates->evaluate_acceleration(x.state.fluid, x.state.walls, x.wall_cells,
                                    x.body_force.at(0.0));
   });
+  // As in a step: after the acceleration on the same list, the density rate reads its kernel
+  // factors (PairFactorCache) instead of computing them, as density_rate above does.
+  add_stage("density_rate_after_acceleration", f, [](StageFixture& x) {
+    x.rates->evaluate_density_rate(x.state.fluid, x.body_force.at(0.0));
+  });
   if (f.state.boundary.size() > 0) {
     add_stage("boundary_pairs", f, [](StageFixture& x) {
       x.boundary->build_pairs(x.state.fluid.position, x.state.boundary,
