@@ -203,6 +203,18 @@ TEST(Config, NumericalSchemesResolveAndBadChoicesAreNamed) {
   d = minimal_case();
   d["physics"]["kernel_correction"]["blend"] = 1;
   EXPECT_EQ(error_path(d), "/physics/kernel_correction/blend");
+  // The continuity correction: plain by default, echoed; the others need the correction.
+  EXPECT_EQ(plain.resolved["physics"]["kernel_correction"]["continuity"], "plain");
+  EXPECT_EQ(plain.model.continuity_correction, ContinuityCorrection::none);
+  d = minimal_case();
+  d["physics"]["kernel_correction"] = Json::parse(R"({"continuity": "consistent"})");
+  EXPECT_EQ(error_path(d), "/physics/kernel_correction/continuity");
+  d["physics"]["kernel_correction"]["enabled"] = true;
+  EXPECT_EQ(parse_case(d, ".").model.continuity_correction, ContinuityCorrection::consistent);
+  d["physics"]["kernel_correction"]["continuity"] = "conjugate";
+  EXPECT_EQ(parse_case(d, ".").model.continuity_correction, ContinuityCorrection::conjugate);
+  d["physics"]["kernel_correction"]["continuity"] = true;
+  EXPECT_EQ(error_path(d), "/physics/kernel_correction/continuity");
 
   EXPECT_FALSE(plain.model.viscous_correction);
   EXPECT_EQ(plain.resolved["physics"]["viscous_correction"]["full_above"], 0.95);

@@ -244,6 +244,9 @@ TEST(KernelCorrection, LaneLoopsMatchTheOnePairLoops) {
       ModelParameters model = corrected_model(true, true);
       model.correction_form = form;
       model.viscous_correction = viscous;
+      // Both continuity corrections, each with both forms.
+      model.continuity_correction =
+          viscous ? ContinuityCorrection::consistent : ContinuityCorrection::conjugate;
       model.mu = 1e-3;
       const int nx = 24, ny = 16;
       const SimulationState<2> start = testing::jittered_block(10, model, nx, ny, 0.5);
@@ -273,6 +276,91 @@ TEST(KernelCorrection, LaneLoopsMatchTheOnePairLoops) {
       EXPECT_LT(worst, 1e-11 * scale) << (form == CorrectionForm::reverse ? "reverse" : "mean")
                                       << (viscous ? ", viscous correction" : "");
       EXPECT_LT(worst_rate, 1e-11 * rate_scale);
+    }
+  }
+}
+
+// The continuity correction (ContinuityTerm): with a linear velocity field v = A x on
+// jittered particles of one density, the corrected density rate of every particle with a
+// complete support is exactly -rho tr(A) (zero for a strain or a rotation), the plain one is
+// off by the first-moment error; where the support is cut, the blend leaves the plain rate.
+TEST(KernelCorrection, CorrectedContinuityGivesALinearFieldsExactDivergence) {
+  Mat<2> strain, expansion;
+  strain << 0.7, 0.4, -0.9, -0.7;  // trace 0
+  expansion << 0.5, 0.2, 0.1, 0.3;
+  const int nx = 24, ny = 20;
+  for (const Mat<2>& gradient : {strain, expansion}) {
+    double worst_corrected = 0.0, worst_plain = 0.0, worst_edge = 0.0;
+    int tested = 0;
+    for (const bool corrected : {true, false}) {
+      ModelParameters model = corrected_model(true, false);
+      model.density_diffusion = false;
+      model.continuity_correction =
+          corrected ? ContinuityCorrection::consistent : ContinuityCorrection::none;
+      SimulationState<2> s = testing::jittered_block(21, model, nx, ny, 0.5, 0.0);
+      for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+        s.fluid.density[a] = model.rho0;
+        s.fluid.pressure[a] = 0.0;
+        s.fluid.mass[a] = model.rho0 * model.dx * model.dx;
+        s.fluid.velocity[a] = gradient * s.fluid.position[a];
+      }
+      evaluate(s, model, Vec<2>::Zero());
+      const double exact = -model.rho0 * gradient.trace();
+      const double scale = model.rho0 * gradient.norm();
+      for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+        const double error = std::abs(s.fluid.density_rate[a] - exact) / scale;
+        if (deep_inside(s.fluid.position[a], model, nx, ny, 3.0)) {
+          if (corrected) {
+            worst_corrected = std::max(worst_corrected, error);
+            ++tested;
+          } else {
+            worst_plain = std::max(worst_plain, error);
+          }
+        }
+        // The outermost row has the least complete support: there L is the identity.
+        const Vec<2> x = s.fluid.position[a] / model.dx;
+        if (corrected && (x.x() < 0.6 || x.y() < 0.6)) {
+          worst_edge = std::max(worst_edge, error);
+        }
+      }
+    }
+    EXPECT_GT(tested, 100);
+    EXPECT_LT(worst_corrected, 1e-10);
+    EXPECT_GT(worst_plain, 1e-2);
+    EXPECT_GT(worst_edge, 0.1) << "a cut support keeps the plain, inexact sum";
+  }
+}
+
+// The conjugate continuity correction keeps plain SPH's exact energy exchange: with pressure
+// forces only, sum_a m_a v_a . a_a + sum_a m_a P_a / rho_a^2 drho_a/dt = 0 to round-off, for
+// both pressure forms; the consistent correction breaks it.
+TEST(KernelCorrection, ConjugateContinuityTradesKineticAndElasticEnergyExactly) {
+  for (const CorrectionForm form : {CorrectionForm::mean, CorrectionForm::reverse}) {
+    for (const ContinuityCorrection continuity :
+         {ContinuityCorrection::conjugate, ContinuityCorrection::consistent}) {
+      ModelParameters model = corrected_model(true, false);
+      model.density_diffusion = false;
+      model.alpha = 0.0;
+      model.mu = 0.0;
+      model.correction_form = form;
+      model.continuity_correction = continuity;
+      SimulationState<2> s = testing::jittered_block(22, model, 20, 16, 0.5);
+      evaluate(s, model, Vec<2>::Zero());
+      double kinetic = 0.0, elastic = 0.0, scale = 0.0;
+      for (std::size_t a = 0; a < s.fluid.size(); ++a) {
+        const double m = s.fluid.mass[a], rho = s.fluid.density[a];
+        const double work = m * s.fluid.velocity[a].dot(s.fluid.acceleration[a]);
+        const double compression = m * s.fluid.pressure[a] / (rho * rho) * s.fluid.density_rate[a];
+        kinetic += work;
+        elastic += compression;
+        scale += std::abs(work) + std::abs(compression);
+      }
+      const double imbalance = std::abs(kinetic + elastic) / scale;
+      if (continuity == ContinuityCorrection::conjugate) {
+        EXPECT_LT(imbalance, 1e-13) << (form == CorrectionForm::mean ? "mean" : "reverse");
+      } else {
+        EXPECT_GT(imbalance, 1e-4) << (form == CorrectionForm::mean ? "mean" : "reverse");
+      }
     }
   }
 }

@@ -886,6 +886,17 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
       spec.model.correction_form = node.choice("form", "mean", {"mean", "reverse"}) == "reverse"
                                        ? CorrectionForm::reverse
                                        : CorrectionForm::mean;
+      const std::string continuity =
+          node.choice("continuity", "plain", {"plain", "consistent", "conjugate"});
+      spec.model.continuity_correction =
+          continuity == "consistent"  ? ContinuityCorrection::consistent
+          : continuity == "conjugate" ? ContinuityCorrection::conjugate
+                                      : ContinuityCorrection::none;
+      if (spec.model.continuity_correction != ContinuityCorrection::none &&
+          !spec.model.kernel_correction)
+        throw ConfigError(node.path() + "/continuity",
+                          "corrects the continuity equation by the kernel correction's matrices: "
+                          "needs \"enabled\": true");
       node.finish();
     }
     {

@@ -212,6 +212,14 @@ double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neig
     p.r2 = r_ab.squaredNorm();
     p.factor = kernel(p.r2);
     p.v_dot_r = v_ab.dot(r_ab);
+    if (f.correction) {  // the continuity correction: its gradient's matrix (ContinuityTerm)
+      Mat<Dim> l = f.correction[a];
+      if (terms.continuity.correction == ContinuityCorrection::conjugate) {
+        l = terms.continuity.form == CorrectionForm::mean ? Mat<Dim>(0.5 * (l + f.correction[b]))
+                                                          : f.correction[b];
+      }
+      p.v_dot_r = v_ab.dot(l * r_ab);
+    }
     p.m_b = f.m[b];
     p.rho_b = f.rho[b];
     p.volume_b = p.m_b / p.rho_b;
@@ -325,20 +333,21 @@ void moment_range(std::size_t first, std::size_t last, const NeighbourList<2>& l
   baseline::moment_range<Viscous>(first, last, list, packed, viscous, kernel, out);
 }
 
-template <DiffusionLoop Diffuse, bool Cached, class Factor>
+template <DiffusionLoop Diffuse, bool Cached, bool Corrected, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const double* gradient, const DensityTerms& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel,
-                        const PairFactorCache& factors, double* out) {
+                        const PairFactorCache& factors, const double* matrices, double* out) {
 #ifdef SLOSHSPH_AVX2_CLONES
   if (cpu_has_avx2()) {
-    avx2::density_rate_range<Diffuse, Cached>(first, last, list, packed, gradient, c,
-                                              hydrostatic_gradient, kernel, factors, out);
+    avx2::density_rate_range<Diffuse, Cached, Corrected>(first, last, list, packed, gradient, c,
+                                                         hydrostatic_gradient, kernel, factors,
+                                                         matrices, out);
     return;
   }
 #endif
-  baseline::density_rate_range<Diffuse, Cached>(first, last, list, packed, gradient, c,
-                                                hydrostatic_gradient, kernel, factors, out);
+  baseline::density_rate_range<Diffuse, Cached, Corrected>(
+      first, last, list, packed, gradient, c, hydrostatic_gradient, kernel, factors, matrices, out);
 }
 
 // Fills the packed rows from fluid: positions, velocities, masses and densities, and with
@@ -731,8 +740,13 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                                        : DiffusionLoop::hydrostatic;
   if (renormalised && density_gradient_.size() != n)
     throw std::logic_error("density rate: renormalised density gradients are stale");
+  const bool corrected =
+      model_.kernel_correction && model_.continuity_correction != ContinuityCorrection::none;
+  if (corrected && correction_.size() != n)
+    throw std::logic_error("density rate: kernel corrections are stale");
   const DensityTerms terms{
-      ContinuityTerm{},
+      ContinuityTerm{corrected ? model_.continuity_correction : ContinuityCorrection::none,
+                     model_.correction_form},
       DensityDiffusion{2.0 * model_.delta * model_.h * model_.c0, 0.01 * model_.h * model_.h}};
   // Hydrostatic density difference per unit r_ab (Fourtakas et al. 2019).
   const VecD hydrostatic_gradient = model_.hydrostatic_correction && !renormalised
@@ -744,7 +758,7 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                 fluid.mass.data(),
                                 nullptr,
                                 nullptr,
-                                nullptr,
+                                corrected ? correction_.data() : nullptr,
                                 density_gradient_.empty() ? nullptr : density_gradient_.data(),
                                 support_weight_.empty() ? nullptr : support_weight_.data(),
                                 nullptr};
@@ -766,6 +780,8 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   }
   // The acceleration's kernel factors, when it has run on this list (so at these positions).
   const bool cached = packed && pair_factors_.current;
+  // The corrected continuity's matrices (4 doubles each, column-major), or null.
+  const double* matrices = corrected && n > 0 ? correction_.front().data() : nullptr;
 
   auto run = [&]<DiffusionLoop Loop>(const auto& kernel) {
   // Chunks go to whichever thread is free: each writes only its own particles, so the
@@ -779,14 +795,13 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                                                 hydrostatic_gradient, kernel, box_);
         }
       } else if constexpr (Dim == 2) {
-        if (cached) {
-          density_rate_range<Loop, true>(first, last, neighbours_, packed, gradient, terms,
-                                         hydrostatic_gradient, kernel, pair_factors_, density_rate);
-        } else {
-          density_rate_range<Loop, false>(first, last, neighbours_, packed, gradient, terms,
-                                          hydrostatic_gradient, kernel, pair_factors_,
-                                          density_rate);
-        }
+        with_flag(cached, [&](auto cached_flag) {
+          with_flag(corrected, [&](auto corrected_flag) {
+            density_rate_range<Loop, decltype(cached_flag)::value, decltype(corrected_flag)::value>(
+                first, last, neighbours_, packed, gradient, terms, hydrostatic_gradient, kernel,
+                pair_factors_, matrices, density_rate);
+          });
+        });
       } else {
         for (std::size_t a = first; a < last; ++a) {
           density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,

@@ -171,11 +171,12 @@ SLOSHSPH_INLINE void gather_gradients(const double* gradient, const PairGroup& g
 // hydrostatic loop subtracts (gx, gy) . r_ab; the renormalised one (G_a + G_b) . r_ab / 2 with
 // G_a = (gx, gy), weighted by the smaller support weight.
 // Cached: the group's factors (padding included) from the acceleration loop at these positions.
-template <bool Padded, DiffusionLoop Diffuse, bool Cached, class Factor>
+// Corrected: the continuity along a corrected gradient (terms.continuity says which).
+template <bool Padded, DiffusionLoop Diffuse, bool Cached, bool Corrected, class Factor>
 SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, const double* packed,
                                    const double* gradient, const DensityTerms& terms, double gx,
                                    double gy, const Factor& kernel, const double* cached_factor,
-                                   Lanes& rate) {
+                                   const double* matrices, std::size_t a, Lanes& rate) {
   PairScalars<Lanes> p;
   Lanes xb, yb, vxb, vyb, weight_b;
   gather_half(packed, g, 0, xb, yb, vxb, vyb);
@@ -189,7 +190,26 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, cons
     kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
     if constexpr (Padded) p.factor *= g.keep;
   }
-  p.v_dot_r = vx * rx + vy * ry;
+  if constexpr (!Corrected) {
+    p.v_dot_r = vx * rx + vy * ry;
+  } else {
+    const ContinuityCorrection correction = terms.continuity.correction;
+    // The corrected gradient's matrix (ContinuityTerm): L_a, (L_a + L_b) / 2 or L_b.
+    const double* la = matrices + 4 * a;
+    if (correction == ContinuityCorrection::consistent) {
+      p.v_dot_r = corrected_approach(la[0], la[1], la[2], la[3], vx, vy, rx, ry);
+    } else {
+      Lanes l00, l10, l01, l11;
+      gather_matrices(matrices, g, l00, l10, l01, l11);
+      if (terms.continuity.form == CorrectionForm::mean) {
+        l00 = 0.5 * (la[0] + l00);
+        l10 = 0.5 * (la[1] + l10);
+        l01 = 0.5 * (la[2] + l01);
+        l11 = 0.5 * (la[3] + l11);
+      }
+      p.v_dot_r = corrected_approach(l00, l10, l01, l11, vx, vy, rx, ry);
+    }
+  }
   rate += terms.continuity.density_rate(p);
   if constexpr (Diffuse == DiffusionLoop::hydrostatic) {
     const Lanes difference = row_a[packed_rho] - p.rho_b - (gx * rx + gy * ry);
@@ -291,11 +311,12 @@ void acceleration_range(std::size_t first, std::size_t last, const NeighbourList
 // Density rates from the fluid pairs of particles [first, last).
 // gradient: the renormalised density gradients (x, y per particle) of the renormalised loop.
 // Cached: the kernel factors are read from factors (the acceleration loop's at these positions).
-template <DiffusionLoop Diffuse, bool Cached, class Factor>
+// Corrected: the continuity correction's matrices are at matrices.
+template <DiffusionLoop Diffuse, bool Cached, bool Corrected, class Factor>
 void density_rate_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const double* gradient, const DensityTerms& c,
                         const Vec<2>& hydrostatic_gradient, const Factor& kernel,
-                        const PairFactorCache& factors, double* out) {
+                        const PairFactorCache& factors, const double* matrices, double* out) {
   PairGroup g;
   for (std::size_t a = first; a < last; ++a) {
     const auto n = list.of(a);
@@ -313,13 +334,13 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      density_group<false, Diffuse, Cached>(g, row_a, packed, gradient, c, gx, gy, kernel,
-                                            Cached ? cached + k : nullptr, rate);
+      density_group<false, Diffuse, Cached, Corrected>(g, row_a, packed, gradient, c, gx, gy, kernel,
+                                            Cached ? cached + k : nullptr, matrices, a, rate);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
-      density_group<true, Diffuse, Cached>(g, row_a, packed, gradient, c, gx, gy, kernel,
-                                           Cached ? cached + k : nullptr, rate);
+      density_group<true, Diffuse, Cached, Corrected>(g, row_a, packed, gradient, c, gx, gy, kernel,
+                                           Cached ? cached + k : nullptr, matrices, a, rate);
     }
     out[a] = lane_sum(rate);
   }

@@ -45,12 +45,34 @@ SLOSHSPH_TERM T negative_part(const T& x) {
 }
 
 // Continuity (Monaghan 1994): drho_a/dt = sum_b m_b v_ab . grad W.
+// With the continuity correction (model.continuity_correction) the loops hand it v_dot_r =
+// (v_a - v_b) . (L r_ab) with a corrected gradient's matrix L (corrected_approach), the
+// gradient renormalised as in the pressure term (Oger, Doring, Alessandrini & Ferrant 2007,
+// J. Comput. Phys. 225, 1472-1492):
+// - consistent: L = L_a, so a linear velocity field gives exactly its divergence wherever
+//   L_a = M_a^-1. The plain sum's first-moment error has a mean on particles that a strain
+//   has ordered: in a periodic Taylor-Green vortex the total volume sum m / rho drifted by
+//   0.25 % and the background pressure it set drained the vortex, a 0.4 % fast decay at
+//   every resolution (README). It is not the pressure term's conjugate, so the pair's energy
+//   exchange is not exact.
+// - conjugate: L = (L_a + L_b) / 2 with the mean pressure form, L_b with the reverse one
+//   (CorrectedPressure): the gradient for which sum_a m_a v_a . a_a (pressure) equals
+//   -sum_a m_a P_a / rho_a^2 drho_a/dt, so kinetic and elastic energy trade exactly, as in
+//   plain SPH; a linear field's divergence is exact only where L varies linearly.
 struct ContinuityTerm {
+  ContinuityCorrection correction = ContinuityCorrection::none;
+  CorrectionForm form = CorrectionForm::mean;  // the pressure term's, for conjugate
   template <class T>
   SLOSHSPH_TERM T density_rate(const PairScalars<T>& p) const {
     return p.m_b * p.factor * p.v_dot_r;
   }
 };
+// (v_a - v_b) . (L r_ab), L = (l00, l01; l10, l11), for ContinuityTerm.
+template <class T, class M>
+SLOSHSPH_TERM T corrected_approach(const M& l00, const M& l10, const M& l01, const M& l11,
+                                   const T& vx, const T& vy, const T& rx, const T& ry) {
+  return vx * (l00 * rx + l01 * ry) + vy * (l10 * rx + l11 * ry);
+}
 
 // Symmetric pressure gradient (Monaghan 1994): -m_b (P_a/rho_a^2 + P_b/rho_b^2) grad W. The
 // coefficient multiplies m_b times the pair's gradient (with kernel correction, the corrected

@@ -21,6 +21,9 @@ enum class Dissipation { none, monaghan, riemann };
 // How the kernel-corrected pressure gradient pairs the correction matrices with the pressures
 // (forces.hpp, CorrectedPressure); both keep the pair forces equal and opposite.
 enum class CorrectionForm { mean, reverse };
+// The continuity equation's gradient with the kernel correction (ContinuityTerm): plain;
+// consistent, along L_a grad W; or conjugate, along the pressure term's own corrected gradient.
+enum class ContinuityCorrection { none, consistent, conjugate };
 
 struct ModelParameters {
   KernelType kernel = KernelType::wendland_c2;
@@ -41,6 +44,9 @@ struct ModelParameters {
   // correction_full_above to correction_none_below (cut supports).
   bool kernel_correction = false;
   CorrectionForm correction_form = CorrectionForm::mean;
+  // With kernel_correction: the continuity equation's fluid pairs along a corrected gradient
+  // too (ContinuityTerm).
+  ContinuityCorrection continuity_correction = ContinuityCorrection::none;
   double correction_full_above = 0.75;
   double correction_none_below = 0.5;
   // Particle shifting: positions move down the gradient of the particle concentration,
