@@ -270,7 +270,8 @@ struct LaneExtras {
 
 }  // namespace
 
-void PairFactorCache::resize_for(const NeighbourList<2>& list) {
+void PairFactorCache::prepare(const NeighbourList<2>& list) {
+  if (slots_current_) return;
   const std::size_t n = list.particle_count();
   start_.resize(n);
   std::size_t slots = 0;
@@ -283,6 +284,7 @@ void PairFactorCache::resize_for(const NeighbourList<2>& list) {
   storage_.resize(slots + lane_count);
   const std::size_t misalignment = reinterpret_cast<std::uintptr_t>(storage_.data()) % 32;
   base_ = storage_.data() + (misalignment ? (32 - misalignment) / sizeof(double) : 0);
+  slots_current_ = true;
   current = false;
 }
 
@@ -480,14 +482,14 @@ void RateEvaluator<Dim>::refresh_neighbours(const ParticleSet<Dim>& fluid) {
   if constexpr (Dim == 2) {
     if (cpu_has_avx2()) {
       neighbours_.refresh(fluid.position, model_.support(), avx2::compact_candidates);
-      pair_factor_slots_current_ = pair_factors_.current = false;
+      pair_factors_.invalidate();
       update_corrections(fluid);
       return;
     }
   }
 #endif
   neighbours_.refresh(fluid.position, model_.support());
-  pair_factor_slots_current_ = pair_factors_.current = false;
+  pair_factors_.invalidate();
   update_corrections(fluid);
 }
 
@@ -857,8 +859,7 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
   if constexpr (Dim == 2) {
     if (lanes) {
       packed = pack_rows<true>(fluid, packed_);
-      if (!pair_factor_slots_current_) pair_factors_.resize_for(neighbours_);
-      pair_factor_slots_current_ = true;
+      pair_factors_.prepare(neighbours_);
     }
   }
   if (!lanes) {  // the one-pair-at-a-time loops read these

@@ -118,7 +118,7 @@ SLOSHSPH_INLINE void accelerate_group(const PairGroup& g, const double* row_a, c
   p.r2 = rx * rx + ry * ry;
   kernel_factor(kernel, p.r2, p.r, p.inverse_r, p.factor);
   if constexpr (Padded) p.factor *= g.keep;
-  std::memcpy(factor_out, &p.factor, sizeof(Lanes));  // for the next density rate (PairFactors)
+  std::memcpy(factor_out, &p.factor, sizeof(Lanes));  // PairFactorCache, for the density rate
   p.v_dot_r = vx * rx + vy * ry;
   broadcast(row_a[packed_rho], p.rho_a);
   broadcast(row_a[packed_pressure], p.pressure_a);
@@ -278,7 +278,7 @@ void moment_range(std::size_t first, std::size_t last, const NeighbourList<2>& l
 }
 
 // Accelerations from the fluid pairs (no body force, no walls) of particles [first, last).
-// Each pair's kernel factor goes to factors.of(a) (PairFactors), for the next density rate.
+// Each pair's kernel factor goes to factors.of(a) (PairFactorCache), for the next density rate.
 template <Dissipation Damping, bool Laminar, bool Corrected, class Factor>
 void acceleration_range(std::size_t first, std::size_t last, const NeighbourList<2>& list,
                         const double* packed, const LaneExtras& extras, const FluidMomentumTerms& c,
@@ -334,13 +334,15 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
     std::uint32_t k = 0;
     for (; k + lane_count <= n.count; k += lane_count) {
       load_group<false>(n.index, k, n.count, self, g);
-      density_group<false, Diffuse, Cached, Corrected>(g, row_a, packed, gradient, c, gx, gy, kernel,
-                                            Cached ? cached + k : nullptr, matrices, a, rate);
+      density_group<false, Diffuse, Cached, Corrected>(g, row_a, packed, gradient, c, gx, gy,
+                                                       kernel, Cached ? cached + k : nullptr,
+                                                       matrices, a, rate);
     }
     if (k < n.count) {
       load_group<true>(n.index, k, n.count, self, g);
       density_group<true, Diffuse, Cached, Corrected>(g, row_a, packed, gradient, c, gx, gy, kernel,
-                                           Cached ? cached + k : nullptr, matrices, a, rate);
+                                                      Cached ? cached + k : nullptr, matrices, a,
+                                                      rate);
     }
     out[a] = lane_sum(rate);
   }

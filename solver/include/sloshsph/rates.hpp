@@ -28,14 +28,18 @@ namespace sloshsph {
 // kernel's polynomial per pair: the same numbers, so the same results bit for bit.
 class PairFactorCache {
  public:
-  // Slots for each particle's listed pairs, padded to whole groups; forgets the factors.
-  void resize_for(const NeighbourList<2>& list);
+  // The list has changed: its slots are to be laid out again, and no factor is current.
+  void invalidate() { slots_current_ = current = false; }
+  // Slots for each particle's listed pairs, padded to whole groups, unless laid out since the
+  // last invalidate().
+  void prepare(const NeighbourList<2>& list);
   double* of(std::size_t a) { return base_ + start_[a]; }
   const double* of(std::size_t a) const { return base_ + start_[a]; }
   // True once the factors of the current list's pairs have been written.
   bool current = false;
 
  private:
+  bool slots_current_ = false;
   std::vector<double> storage_;
   std::vector<std::size_t> start_;
   double* base_ = nullptr;  // storage_ aligned to 32 bytes
@@ -125,8 +129,7 @@ class RateEvaluator {
   // lane loops read each neighbour with two loads. 3-D: P / rho^2 and 1 / rho arrays.
   std::vector<double> packed_;
   PairFactorCache pair_factors_;
-  bool pair_factor_slots_current_ = false;  // sized for the list since its last refresh
-  std::vector<double> moment_sums_;         // 2-D correction pass: six sums per particle
+  std::vector<double> moment_sums_;  // 2-D correction pass: six sums per particle
   std::vector<double> pressure_over_rho2_;
   std::vector<double> inverse_density_;
   std::vector<Mat<Dim>> correction_;
