@@ -352,6 +352,18 @@ void density_rate_range(std::size_t first, std::size_t last, const NeighbourList
       first, last, list, packed, gradient, c, hydrostatic_gradient, kernel, factors, matrices, out);
 }
 
+// The density-rate lane loop for a run's two switches, chosen at run time. A table rather than
+// nested generic lambdas: clang 14 loses those lambdas' captures inside an OpenMP region.
+template <DiffusionLoop Diffuse, class Factor>
+auto density_rate_range_for(bool cached, bool corrected) {
+  using Range = decltype(&density_rate_range<Diffuse, false, false, Factor>);
+  constexpr Range table[2][2] = {{&density_rate_range<Diffuse, false, false, Factor>,
+                                  &density_rate_range<Diffuse, false, true, Factor>},
+                                 {&density_rate_range<Diffuse, true, false, Factor>,
+                                  &density_rate_range<Diffuse, true, true, Factor>}};
+  return table[cached ? 1 : 0][corrected ? 1 : 0];
+}
+
 // Fills the packed rows from fluid: positions, velocities, masses and densities, and with
 // Pressures also P / rho^2 and 1 / rho (without, m / rho and the support weight, 0 when
 // support_weight is null). Returns the first row, aligned to 64 bytes.
@@ -797,13 +809,10 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
                                                                 hydrostatic_gradient, kernel, box_);
         }
       } else if constexpr (Dim == 2) {
-        with_flag(cached, [&](auto cached_flag) {
-          with_flag(corrected, [&](auto corrected_flag) {
-            density_rate_range<Loop, decltype(cached_flag)::value, decltype(corrected_flag)::value>(
-                first, last, neighbours_, packed, gradient, terms, hydrostatic_gradient, kernel,
-                pair_factors_, matrices, density_rate);
-          });
-        });
+        const auto range =
+            density_rate_range_for<Loop, std::decay_t<decltype(kernel)>>(cached, corrected);
+        range(first, last, neighbours_, packed, gradient, terms, hydrostatic_gradient, kernel,
+              pair_factors_, matrices, density_rate);
       } else {
         for (std::size_t a = first; a < last; ++a) {
           density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,
