@@ -215,6 +215,20 @@ TEST(Config, NumericalSchemesResolveAndBadChoicesAreNamed) {
   EXPECT_EQ(parse_case(d, ".").model.continuity_correction, ContinuityCorrection::conjugate);
   d["physics"]["kernel_correction"]["continuity"] = true;
   EXPECT_EQ(error_path(d), "/physics/kernel_correction/continuity");
+  // The wall Riemann term: off by default, echoed; it needs Adami walls and the Riemann
+  // dissipation, and says which is missing.
+  EXPECT_EQ(plain.resolved["walls"]["riemann"], false);
+  EXPECT_FALSE(plain.model.wall_riemann);
+  d = minimal_case();
+  d["walls"] = Json::parse(R"({"riemann": true})");
+  EXPECT_EQ(error_path(d), "/walls/riemann");  // Lennard-Jones walls
+  d["walls"]["model"] = "adami";
+  EXPECT_EQ(error_path(d), "/walls/riemann");  // Monaghan's alpha
+  d["physics"]["dissipation"] = "riemann";
+  d["physics"]["artificial_viscosity"] = 0.0;
+  EXPECT_TRUE(parse_case(d, ".").model.wall_riemann);
+  d["walls"]["riemann"] = 1;
+  EXPECT_EQ(error_path(d), "/walls/riemann");
 
   EXPECT_FALSE(plain.model.viscous_correction);
   EXPECT_EQ(plain.resolved["physics"]["viscous_correction"]["full_above"], 0.95);

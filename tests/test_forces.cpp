@@ -214,6 +214,74 @@ TEST(Forces, RiemannDissipationActsOnlyUnderCompressionAndIsLowForSlowApproach) 
   EXPECT_NEAR(riemann.gradient(p, rho_sum), -20.0 * 10.0 / 1000.0, 1e-12);
 }
 
+// walls.riemann: a lattice inside Adami dummies, all moving down at U. The wall Riemann term
+// pushes the particles near the floor up harder (their pairs with the floor's dummies
+// approach), leaves every particle without an approaching wall pair bit for bit alone, and
+// its reaction on the dummies balances it, so the pair forces still cancel. At rest it is
+// nothing at all.
+TEST(Forces, WallRiemannTermResistsOnlyParticlesApproachingAWallAndItsReactionBalances) {
+  const int nx = 12, ny = 10;
+  const double speed = 2.0;
+  for (const double u : {speed, 0.0}) {
+    std::array<SimulationState<2>, 2> runs;
+    for (const bool wall_riemann : {false, true}) {
+      ModelParameters model = test_model();
+      model.alpha = 0.0;
+      model.riemann = true;
+      model.wall_model = WallModel::adami;
+      model.wall_riemann = wall_riemann;
+      SimulationState<2> s;
+      s.fluid.resize(static_cast<std::size_t>(nx * ny));
+      for (int i = 0; i < nx; ++i) {
+        for (int j = 0; j < ny; ++j) {
+          const auto k = static_cast<std::size_t>(i * ny + j);
+          s.fluid.position[k] = Vec<2>((i + 0.5) * model.dx, (j + 0.5) * model.dx);
+          s.fluid.velocity[k] = Vec<2>(0.0, -u);
+          s.fluid.density[k] = model.rho0;
+          s.fluid.mass[k] = model.rho0 * model.dx * model.dx;
+          s.fluid.id[k] = static_cast<std::int64_t>(k);
+        }
+      }
+      testing::add_boundary_box(s, model, nx, ny, 3);
+      Integrator<2> integrator(model, TimeStepControl{}, BlowUpGuard<2>{});
+      const std::array<std::shared_ptr<const Signal>, 2> still = {std::make_shared<ZeroSignal>(),
+                                                                  std::make_shared<ZeroSignal>()};
+      integrator.initialise(s, BodyForce<2>(Vec<2>::Zero(), still));
+      runs[wall_riemann ? 1 : 0] = std::move(s);
+    }
+    const SimulationState<2>&plain = runs[0], &with = runs[1];
+    const double support = 2.0 * 0.013;
+    Vec<2> fluid_change = Vec<2>::Zero(), wall_change = Vec<2>::Zero();
+    int pushed = 0;
+    for (std::size_t a = 0; a < plain.fluid.size(); ++a) {
+      const Vec<2> change = with.fluid.acceleration[a] - plain.fluid.acceleration[a];
+      fluid_change += plain.fluid.mass[a] * change;
+      // Moving down, a approaches the dummies below it within the support.
+      const Vec<2> x = plain.fluid.position[a];
+      bool approaches = false;
+      for (const Vec<2>& w : plain.boundary.position)
+        approaches |= (x - w).norm() < support && w.y() < x.y();
+      if (u == 0.0 || !approaches) {
+        EXPECT_EQ(with.fluid.acceleration[a], plain.fluid.acceleration[a]) << "particle " << a;
+      } else {
+        EXPECT_GT(change.y(), 0.0) << "particle " << a;
+        ++pushed;
+      }
+    }
+    for (std::size_t w = 0; w < plain.boundary.size(); ++w)
+      wall_change += with.boundary.wall_force[w] - plain.boundary.wall_force[w];
+    if (u > 0.0) {
+      // The two rows within reach of the floor's dummies, and the columns by the side walls.
+      EXPECT_GE(pushed, 2 * nx);
+      EXPECT_LT(pushed, nx * ny / 2);
+      EXPECT_GT(fluid_change.y(), 0.0);
+    } else {
+      EXPECT_EQ(pushed, 0);
+    }
+    EXPECT_NEAR((fluid_change + wall_change).norm(), 0.0, 1e-12 * (1.0 + fluid_change.norm()));
+  }
+}
+
 // The lane type of the 2-D loops: the same term definitions give the same bits lane by lane.
 using TestLanes = double __attribute__((vector_size(4 * sizeof(double))));
 

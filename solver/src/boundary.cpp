@@ -251,6 +251,8 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
   const bool viscous = this->viscous();
   const double support2 = model_.support() * model_.support();
   const PressureTerm pressure;
+  const RiemannDissipation riemann{model_.c0, model_.riemann_limiter};
+  const bool wall_riemann = pressure_coupled && model_.wall_riemann;
   const LaminarViscosity laminar{2.0 * model_.mu};
   const ViscousDenominator denominator{0.01 * model_.h * model_.h};
   // Viscous-only layers (Lennard-Jones walls) carry the reference density.
@@ -262,7 +264,8 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
   struct Coefficients {
     double gradient, velocity;
   };
-  auto coefficients = [&](std::size_t a, std::size_t w, double r2, double factor) {
+  auto coefficients = [&](std::size_t a, std::size_t w, const Vec<Dim>& r_aw, double r2,
+                          double factor) {
     // With the viscous correction, the fluid particle's own scale (the boundary has none).
     PairScalars<double> p{};
     p.r2 = r2;
@@ -276,6 +279,12 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
       p.pressure_a = fluid.pressure[a] * p.inverse_rho_a * p.inverse_rho_a;
       p.pressure_b = boundary.pressure[w] * p.inverse_rho_b * p.inverse_rho_b;
       c.gradient = pressure.gradient(p);
+      if (wall_riemann) {
+        // The mirrored state: v_a - v_w = 2 v_a along r_aw (walls at rest).
+        p.v_dot_r = 2.0 * fluid.velocity[a].dot(r_aw);
+        p.inverse_r = inverse_distance(std::sqrt(r2));
+        c.gradient += riemann.gradient(p, p.rho_a + p.rho_b);
+      }
     }
     if (viscous) {
       const double rho_sum = p.rho_a + p.rho_b;
@@ -298,7 +307,7 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
       const double r2 = r_aw.squaredNorm();
       if (r2 >= support2) continue;
       const double factor = k.factor(std::sqrt(r2));
-      const Coefficients c = coefficients(a, w, r2, factor);
+      const Coefficients c = coefficients(a, w, r_aw, r2, factor);
       acceleration += (boundary.mass[w] * c.gradient * factor) * r_aw;
       if (viscous)
         acceleration +=
@@ -317,7 +326,7 @@ void BoundaryModel<Dim>::add_acceleration_with(const K& k, ParticleSet<Dim>& flu
       const double r2 = r_aw.squaredNorm();
       if (r2 >= support2) continue;
       const double factor = k.factor(std::sqrt(r2));
-      const Coefficients c = coefficients(a, w, r2, factor);
+      const Coefficients c = coefficients(a, w, r_aw, r2, factor);
       // Minus the pair's contribution to a's momentum, times m_a.
       const double pair_mass = fluid.mass[a] * boundary.mass[w];
       force -= (pair_mass * c.gradient * factor) * r_aw;

@@ -935,6 +935,12 @@ CaseSpec parse_case(const Json& document, const std::filesystem::path& case_dir,
     const double strength_factor = walls.number("strength_factor", 5.0, Range::positive());
     // Free-slip (the tank's skins) unless asked; a Poiseuille channel needs no-slip plates.
     spec.model.no_slip = walls.boolean("no_slip", false);
+    spec.model.wall_riemann = walls.boolean("riemann", false);
+    if (spec.model.wall_riemann && spec.model.wall_model != WallModel::adami)
+      throw ConfigError(walls.path() + "/riemann",
+                        "the wall Riemann term acts on Adami dummies: needs walls.model \"adami\"");
+    if (spec.model.wall_riemann && !spec.model.riemann)
+      throw ConfigError(walls.path() + "/riemann", "needs physics.dissipation \"riemann\"");
     spec.model.wall_strength =
         strength_factor * peak_body_force * std::max(spec.fluid_height, spec.model.dx);
     walls.derived("spacing", spec.wall_spacing);

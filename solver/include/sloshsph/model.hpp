@@ -76,6 +76,11 @@ struct ModelParameters {
   // enter the laminar viscous term. With Lennard-Jones walls the dummy particles serve the
   // viscous term only (the LJ lines keep the normal force); false: free-slip walls.
   bool no_slip = false;
+  // The Riemann dissipation on fluid-dummy pairs too (Adami walls with dissipation riemann):
+  // the wall side's state mirrors the fluid's normal velocity, U_R = -U_L (walls at rest;
+  // Zhang, Hu & Adams 2017), so an approaching particle meets the same impedance as in the
+  // fluid. false: the walls act through pressure only.
+  bool wall_riemann = false;
   double support() const { return 2.0 * h; }
 };
 
