@@ -79,4 +79,12 @@ if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
   # Open MPI refuses root and more ranks than cores unless told (CI containers run as root).
   set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES TIMEOUT 120
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+  # Under the sanitizers (scripts/sanitize): Open MPI 4.1 leaves about 95 blocks from MPI_Init
+  # and MPI_Finalize, on its progress threads and in MCA components it has unloaded by then, so
+  # no suppression can name them; every frame below main is Open MPI's. Leak checks are off
+  # for this test alone; ASan's and UBSan's other checks stay on.
+  if(SLOSHSPH_SANITIZE MATCHES "address")
+    set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES
+      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+  endif()
 endif()
