@@ -23,6 +23,11 @@ add_executable(solver_tests
   test_wing_box_run.cpp
 )
 target_link_libraries(solver_tests PRIVATE sloshsph_solver sloshsph_warnings GTest::gtest_main)
+# The damaged-checkpoint tests rewrite a dataset's layout through HDF5 itself.
+find_package(HDF5 REQUIRED COMPONENTS C)
+target_include_directories(solver_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(solver_tests PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
+target_link_libraries(solver_tests PRIVATE ${HDF5_C_LIBRARIES})
 target_compile_definitions(solver_tests PRIVATE SLOSHSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # One thread per test: ctest runs tests side by side, and oversubscribed OpenMP threads spin.
 gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

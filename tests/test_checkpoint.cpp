@@ -1,5 +1,6 @@
 // Checkpoints: restart bit-identity, rejection of damaged files, refusal of other cases.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cstring>
 #include <fstream>
@@ -361,6 +362,58 @@ TEST_F(DamagedCheckpoint, FlippedBytesAreRejectedOrHarmless) {
     FAIL() << "a flipped bit in /fluid/position was accepted";
   } catch (const CheckpointError& e) {
     EXPECT_NE(std::string(e.what()).find("corrupted"), std::string::npos) << e.what();
+  }
+}
+
+// The writer stores every dataset in checksummed chunks. A dataset rewritten in another layout
+// (contiguous here; compact ones shorter than their dataspace made HDF5 1.10.8 read past its
+// own buffer, found by fuzz_checkpoint) is refused before it is read, though its values are
+// the right ones.
+TEST_F(DamagedCheckpoint, DatasetsOutsideTheWrittenLayoutAreRefusedBeforeReading) {
+  const fs::path rewritten = dir_ / "contiguous.h5";
+  fs::copy_file(file_, rewritten, fs::copy_options::overwrite_existing);
+  const hid_t file = H5Fopen(rewritten.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const std::vector<double>& mass = original_.state.fluid.mass;
+  ASSERT_GE(H5Ldelete(file, "/fluid/mass", H5P_DEFAULT), 0);
+  const hsize_t rows = mass.size();
+  const hid_t space = H5Screate_simple(1, &rows, nullptr);
+  const hid_t dataset = H5Dcreate2(file, "/fluid/mass", H5T_IEEE_F64LE, space, H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT);  // contiguous, no checksum
+  ASSERT_GE(dataset, 0);
+  ASSERT_GE(H5Dwrite(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, mass.data()), 0);
+  H5Dclose(dataset);
+  H5Sclose(space);
+  H5Fclose(file);
+  try {
+    read_checkpoint(rewritten);
+    FAIL() << "a contiguous /fluid/mass was read";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("/fluid/mass is not stored in chunks"), std::string::npos)
+        << e.what();
+  }
+  // Checksummed chunks as written, but none stored (an interrupted write): HDF5 would read
+  // its fill value; the chunks' stored size says they are missing.
+  const hid_t again = H5Fopen(rewritten.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(again, 0);
+  ASSERT_GE(H5Ldelete(again, "/fluid/mass", H5P_DEFAULT), 0);
+  const hid_t chunked_space = H5Screate_simple(1, &rows, nullptr);
+  const hid_t properties = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(properties, 1, &rows);
+  H5Pset_fletcher32(properties);
+  const hid_t empty = H5Dcreate2(again, "/fluid/mass", H5T_IEEE_F64LE, chunked_space, H5P_DEFAULT,
+                                 properties, H5P_DEFAULT);
+  ASSERT_GE(empty, 0);
+  H5Dclose(empty);
+  H5Pclose(properties);
+  H5Sclose(chunked_space);
+  H5Fclose(again);
+  try {
+    read_checkpoint(rewritten);
+    FAIL() << "a /fluid/mass without stored chunks was read";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("/fluid/mass stores 0 bytes"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -21,6 +21,7 @@ namespace sloshsph {
 namespace {
 
 constexpr const char* kFormatName = "sloshsph-checkpoint";
+constexpr hsize_t kChunkRows = 65536;  // the most rows in one chunk of a dataset
 
 // ------------------------------------------------------------------ HDF5 plumbing
 
@@ -215,7 +216,7 @@ class Writer {
     Handle properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     if (dims[0] > 0) {
       // Chunks of at most 64 Ki rows keep the checksums local and each chunk well under 4 GiB.
-      const hsize_t chunk[2] = {std::min<hsize_t>(dims[0], 65536), rank == 2 ? dims[1] : 1};
+      const hsize_t chunk[2] = {std::min<hsize_t>(dims[0], kChunkRows), rank == 2 ? dims[1] : 1};
       H5Pset_chunk(properties.get(), rank, chunk);
       H5Pset_fletcher32(properties.get());
     }
@@ -288,6 +289,44 @@ class Reader {
     return value;
   }
 
+  // The writer stores every non-empty dataset in chunks (of at most kChunkRows rows) with
+  // Fletcher-32 checksums. Any other layout is a damaged layout message, and HDF5 1.10.8 reads
+  // past its own buffer on some (a compact layout shorter than the dataspace, found by
+  // fuzz_checkpoint): refuse it before reading.
+  void expect_written_layout(hid_t dataset, const std::string& path, int rank,
+                             const hsize_t* dims) const {
+    Handle properties(H5Dget_create_plist(dataset), H5Pclose);
+    if (!properties.valid() || H5Pget_layout(properties.get()) != H5D_CHUNKED)
+      fail("dataset " + path + " is not stored in chunks (corrupted)");
+    hsize_t chunk[2] = {0, 0};
+    bool chunks_ok = H5Pget_chunk(properties.get(), 2, chunk) == rank;
+    for (int d = 0; d < rank; ++d) chunks_ok = chunks_ok && chunk[d] >= 1 && chunk[d] <= dims[d];
+    if (!chunks_ok || chunk[0] > kChunkRows)
+      fail("dataset " + path + " has chunks of an unexpected shape (corrupted)");
+    bool checksummed = false;
+    const int filters = H5Pget_nfilters(properties.get());
+    for (int f = 0; f < filters; ++f) {
+      unsigned flags = 0;
+      std::size_t count = 0;
+      checksummed =
+          checksummed || H5Pget_filter2(properties.get(), static_cast<unsigned>(f), &flags, &count,
+                                        nullptr, 0, nullptr, nullptr) == H5Z_FILTER_FLETCHER32;
+    }
+    if (filters != 1 || !checksummed)
+      fail("dataset " + path + " lacks its Fletcher-32 checksums (corrupted)");
+    // Each chunk is stored whole, with its 4-byte checksum: a chunk index that records a
+    // shorter chunk made HDF5 1.10.8 copy past the chunk it had read (fuzz_checkpoint).
+    Handle type(H5Dget_type(dataset), H5Tclose);
+    const hsize_t chunk_bytes = (rank == 2 ? chunk[0] * chunk[1] : chunk[0]) *
+                                    static_cast<hsize_t>(H5Tget_size(type.get())) +
+                                4;
+    hsize_t chunks = 1;
+    for (int d = 0; d < rank; ++d) chunks *= (dims[d] + chunk[d] - 1) / chunk[d];
+    if (H5Dget_storage_size(dataset) != chunks * chunk_bytes)
+      fail("dataset " + path + " stores " + std::to_string(H5Dget_storage_size(dataset)) +
+           " bytes, its chunks take " + std::to_string(chunks * chunk_bytes) + " (corrupted)");
+  }
+
   // Reads group/name into out, which must hold rows x columns values.
   template <class T>
   void array(hid_t group, const std::string& group_name, const std::string& name, T* out,
@@ -307,6 +346,7 @@ class Reader {
            std::to_string(rows) + (columns == 1 ? "" : " x " + std::to_string(columns)));
     }
     if (rows == 0) return;
+    expect_written_layout(dataset.get(), path, rank, dims);
     if (H5Dread(dataset.get(), memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
       corrupted("cannot read dataset " + path);
     }
@@ -340,6 +380,8 @@ class Reader {
       fail(path + " is not a fixed-length string");
     }
     single_element(H5Dget_space(dataset.get()), path);
+    const hsize_t one_element[1] = {1};
+    expect_written_layout(dataset.get(), path, 1, one_element);
     std::string value(bounded_size(H5Tget_size(type.get()), path), '\0');
     if (H5Dread(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, value.data()) < 0) {
       corrupted("cannot read dataset " + path);
