@@ -365,6 +365,16 @@ TEST_F(DamagedCheckpoint, FlippedBytesAreRejectedOrHarmless) {
   }
 }
 
+// Why read_checkpoint refused f ("read" when it did not).
+std::string read_refusal(const fs::path& f) {
+  try {
+    read_checkpoint(f);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return "read";
+}
+
 // The writer stores every dataset in checksummed chunks. A dataset rewritten in another layout
 // (contiguous here; compact ones shorter than their dataspace made HDF5 1.10.8 read past its
 // own buffer, found by fuzz_checkpoint) is refused before it is read, though its values are
@@ -385,13 +395,8 @@ TEST_F(DamagedCheckpoint, DatasetsOutsideTheWrittenLayoutAreRefusedBeforeReading
   H5Dclose(dataset);
   H5Sclose(space);
   H5Fclose(file);
-  try {
-    read_checkpoint(rewritten);
-    FAIL() << "a contiguous /fluid/mass was read";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("/fluid/mass is not stored in chunks"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_NE(read_refusal(rewritten).find("/fluid/mass is not stored in chunks"), std::string::npos)
+      << read_refusal(rewritten);
   // Checksummed chunks as written, but none stored (an interrupted write): HDF5 would read
   // its fill value; the chunks' stored size says they are missing.
   const hid_t again = H5Fopen(rewritten.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -408,13 +413,8 @@ TEST_F(DamagedCheckpoint, DatasetsOutsideTheWrittenLayoutAreRefusedBeforeReading
   H5Pclose(properties);
   H5Sclose(chunked_space);
   H5Fclose(again);
-  try {
-    read_checkpoint(rewritten);
-    FAIL() << "a /fluid/mass without stored chunks was read";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("/fluid/mass stores 0 bytes"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_NE(read_refusal(rewritten).find("/fluid/mass stores 0 bytes"), std::string::npos)
+      << read_refusal(rewritten);
 }
 
 TEST_F(DamagedCheckpoint, OtherVersionsAndOtherFilesAreRejected) {
