@@ -213,11 +213,10 @@ double fluid_density_rate(std::size_t a, const typename NeighbourList<Dim>::Neig
     p.factor = kernel(p.r2);
     p.v_dot_r = v_ab.dot(r_ab);
     if (f.correction) {  // the continuity correction: its gradient's matrix (ContinuityTerm)
-      Mat<Dim> l = f.correction[a];
-      if (terms.continuity.correction == ContinuityCorrection::conjugate) {
-        l = terms.continuity.form == CorrectionForm::mean ? Mat<Dim>(0.5 * (l + f.correction[b]))
-                                                          : f.correction[b];
-      }
+      const Mat<Dim> l =
+          terms.continuity.correction == ContinuityCorrection::conjugate
+              ? conjugate_matrix(terms.continuity.form, f.correction[a], f.correction[b])
+              : f.correction[a];
       p.v_dot_r = v_ab.dot(l * r_ab);
     }
     p.m_b = f.m[b];

@@ -201,12 +201,11 @@ SLOSHSPH_INLINE void density_group(const PairGroup& g, const double* row_a, cons
     } else {
       Lanes l00, l10, l01, l11;
       gather_matrices(matrices, g, l00, l10, l01, l11);
-      if (terms.continuity.form == CorrectionForm::mean) {
-        l00 = 0.5 * (la[0] + l00);
-        l10 = 0.5 * (la[1] + l10);
-        l01 = 0.5 * (la[2] + l01);
-        l11 = 0.5 * (la[3] + l11);
-      }
+      const CorrectionForm form = terms.continuity.form;
+      l00 = conjugate_matrix(form, la[0], l00);
+      l10 = conjugate_matrix(form, la[1], l10);
+      l01 = conjugate_matrix(form, la[2], l01);
+      l11 = conjugate_matrix(form, la[3], l11);
       p.v_dot_r = corrected_approach(l00, l10, l01, l11, vx, vy, rx, ry);
     }
   }

@@ -67,6 +67,12 @@ struct ContinuityTerm {
     return p.m_b * p.factor * p.v_dot_r;
   }
 };
+// The conjugate correction's matrix for the pair, elementwise on either loop's type (a whole
+// Mat<Dim>, or one entry at a time): (L_a + L_b) / 2 with the mean form, L_b with the reverse.
+template <class A, class B>
+SLOSHSPH_TERM B conjugate_matrix(CorrectionForm form, const A& la, const B& lb) {
+  return form == CorrectionForm::mean ? B(0.5 * (la + lb)) : lb;
+}
 // (v_a - v_b) . (L r_ab), L = (l00, l01; l10, l11), for ContinuityTerm.
 template <class T, class M>
 SLOSHSPH_TERM T corrected_approach(const M& l00, const M& l10, const M& l01, const M& l11,
