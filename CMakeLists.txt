@@ -41,6 +41,13 @@ if(SLOSHSPH_NATIVE)
   target_compile_options(sloshsph_optimisation INTERFACE -march=native)
 endif()
 
+# Issue 18's decomposed runs (sloshsph_mpi and its tests) where MPI is found; the solver and the
+# plain binary never need it. VTK's CMake package needs MPI's C component found first anyway.
+option(SLOSHSPH_WITH_MPI "Build the MPI communicator (sloshsph_mpi) where MPI is found" ON)
+if(SLOSHSPH_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+
 add_subdirectory(solver)
 if(SLOSHSPH_WITH_VIZ)
   add_subdirectory(viz)

@@ -10,6 +10,7 @@ add_library(sloshsph_solver
   src/case.cpp
   src/checkpoint.cpp
   src/config.cpp
+  src/decomposition.cpp
   src/geometry.cpp
   src/geometry3d.cpp
   src/guard.cpp
@@ -34,3 +35,13 @@ target_link_libraries(sloshsph_solver
 # multiply and an add into an FMA: neither target has FMA, but -march=native (SLOSHSPH_NATIVE)
 # would.
 target_compile_options(sloshsph_solver PRIVATE -ffp-contract=off)
+
+# The Communicator on MPI (issue 18), apart from the solver so that a build without MPI keeps
+# it whole. MPI's C component is found by the top level before VTK.
+if(SLOSHSPH_WITH_MPI AND MPI_C_FOUND)
+  add_library(sloshsph_mpi src/mpi_communicator.cpp)
+  target_link_libraries(sloshsph_mpi PUBLIC sloshsph_solver MPI::MPI_C
+    PRIVATE sloshsph_warnings sloshsph_optimisation)
+  # The C API only: Open MPI's mpi.h otherwise pulls in its deprecated C++ bindings.
+  target_compile_definitions(sloshsph_mpi PUBLIC OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+endif()

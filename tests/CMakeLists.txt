@@ -5,6 +5,7 @@ add_executable(solver_tests
   test_config.cpp
   test_kernels.cpp
   test_cell_list.cpp
+  test_decomposition.cpp
   test_forces.cpp
   test_corrections.cpp
   test_geometry.cpp
@@ -92,4 +93,24 @@ if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
     set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES
       ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
   endif()
+endif()
+
+# Issue 18: the slab decomposition on 1, 2 and 3 ranks (oversubscribed on 2 cores) against the
+# one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200 particles) with
+# Lennard-Jones walls, crossing 20 reorders and rebalances.
+if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  add_executable(decomposition_mpi mpi/decomposition_mpi.cpp)
+  target_link_libraries(decomposition_mpi PRIVATE sloshsph_mpi sloshsph_warnings)
+  foreach(ranks 1 2 3)
+    add_test(NAME decomposition_bit_identical_on_${ranks}_ranks
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+              $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
+              resolution.dx=0.005)
+    set_tests_properties(decomposition_bit_identical_on_${ranks}_ranks PROPERTIES TIMEOUT 300
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+    if(SLOSHSPH_SANITIZE MATCHES "address")
+      set_tests_properties(decomposition_bit_identical_on_${ranks}_ranks PROPERTIES
+        ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+    endif()
+  endforeach()
 endif()

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace sloshsph {
 
@@ -38,7 +40,12 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
     boundary_.index(state.boundary, boundary_reach());
     walls_indexed_ = true;
   }
-  if (reorder_step(state)) {
+  if (decomposition_) {
+    // Ownership, migration, on reorder steps the same renumbering as below, and the halo of
+    // every particle within the candidates' radius.
+    decomposition_->redistribute(state.fluid, reorder_step(state), model_.support(),
+                                 fluid_cells_per_support, model_.support() + neighbour_skin());
+  } else if (reorder_step(state)) {
     // Particles that are close in space become close in memory: the pair loop then streams.
     // Cells of the support alone, so that the order (and with it every sum) is the same for
     // any skin.
@@ -56,6 +63,53 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
   neighbours_particles_ = state.fluid.size();
   neighbours_built_ = true;
   candidates_step_ = state.step;
+}
+
+template <int Dim>
+void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
+  const auto refuse = [](const char* key) {
+    throw std::invalid_argument(std::string("a decomposed run does not yet support ") + key);
+  };
+  if (decomposition) {
+    if (model_.wall_model == WallModel::adami) refuse("/walls/model adami");
+    if (model_.kernel_correction) refuse("/physics/kernel_correction");
+    if (model_.viscous_correction) refuse("/physics/viscous_correction");
+    if (model_.shifting) refuse("/physics/shifting");
+    if (model_.density_diffusion && model_.diffusion_form == DiffusionForm::antuono) {
+      refuse("/physics/density_diffusion/formulation antuono");
+    }
+    if (box_.any()) refuse("periodic axes");
+  }
+  decomposition_ = decomposition;
+  neighbours_built_ = false;
+}
+
+template <int Dim>
+void Integrator<Dim>::check_guard(SimulationState<Dim>& state, bool positions_only) const {
+  if (!decomposition_) {
+    positions_only ? guard_.check_positions(state) : guard_.check(state);
+    return;
+  }
+  std::string stop, quantity;
+  try {
+    positions_only ? guard_.check_positions(state) : guard_.check(state);
+  } catch (const BlowUp& e) {
+    stop = e.what();
+    quantity = e.quantity();
+  }
+  const Communicator& comm = decomposition_->communicator();
+  if (!positions_only) {
+    // Halo rows mirror other ranks' particles, so the maxima over the ranks are the run's.
+    state.step_compression = comm.max(state.step_compression);
+    state.step_speed = comm.max(state.step_speed);
+    state.max_compression = comm.max(state.max_compression);
+    state.max_speed = comm.max(state.max_speed);
+  }
+  if (!comm.any(!stop.empty())) return;
+  if (stop.empty()) {
+    stop = "blow-up at step " + std::to_string(state.step) + ": stopped by another rank's guard";
+  }
+  throw BlowUp(stop, quantity);
 }
 
 template <int Dim>
@@ -91,7 +145,11 @@ void Integrator<Dim>::update_viscous_correction(SimulationState<Dim>& state) {
 template <int Dim>
 void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
   const bool reorder = reorder_step(state);
-  if (!walls_indexed_ || reorder || rates_.neighbours_need_rebuild(state.fluid)) {
+  const auto need_rebuild = [&] {
+    const bool here = rates_.neighbours_need_rebuild(state.fluid);
+    return decomposition_ ? decomposition_->communicator().any(here) : here;
+  };
+  if (!walls_indexed_ || reorder || need_rebuild()) {
     if (walls_indexed_) adapt_skin(state.step - candidates_step_, !reorder);
     rebuild_neighbours(state);
     return;
@@ -106,7 +164,7 @@ template <int Dim>
 void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Dim>& body_force) {
   if (box_.any()) wrap_positions(state.fluid);
   update_pressure(state.fluid);
-  guard_.check_positions(state);
+  check_guard(state, true);
   walls_indexed_ = false;  // the walls and boundary of this state
   rebuild_neighbours(state);
   const Vec<Dim> b = body_force.at(state.time);
@@ -114,9 +172,10 @@ void Integrator<Dim>::initialise(SimulationState<Dim>& state, const BodyForce<Di
   update_viscous_correction(state);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
   boundary_.add_acceleration(state.fluid, state.boundary, rates_.viscous_scales());
+  if (decomposition_) decomposition_->update_halo_accelerations(state.fluid);
   rates_.evaluate_density_rate(state.fluid, b);
   boundary_.add_density_rate(state.fluid, state.boundary);
-  guard_.check(state);
+  check_guard(state, false);
 }
 
 template <int Dim>
@@ -128,6 +187,10 @@ double Integrator<Dim>::stable_dt(const SimulationState<Dim>& state) const {
   for (std::size_t i = 0; i < n; ++i) {
     max_speed2 = std::max(max_speed2, f.velocity[i].squaredNorm());
     max_acceleration2 = std::max(max_acceleration2, f.acceleration[i].squaredNorm());
+  }
+  if (decomposition_) {
+    max_speed2 = decomposition_->communicator().max(max_speed2);
+    max_acceleration2 = decomposition_->communicator().max(max_acceleration2);
   }
   const double h = model_.h;
   double dt = control_.cfl * h / (model_.c0 + std::sqrt(max_speed2));
@@ -188,16 +251,18 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   rates_.evaluate_density_rate(state.fluid, body_force.at(state.time + 0.5 * dt));
   boundary_.add_density_rate(state.fluid, state.boundary);
   drift(state.fluid, dt);
+  // The halo's densities drifted with rates from incomplete supports: their owners' instead.
+  if (decomposition_) decomposition_->update_halo_after_drift(state.fluid);
   state.time += dt;
   state.step += 1;
-  guard_.check_positions(state);  // before any grid is sized by the positions
+  check_guard(state, true);  // before any grid is sized by the positions
   update_neighbours(state);
   if (model_.shifting) {
     // delta+-SPH shifting on the drifted positions, then the pair list and corrections anew.
     rates_.shift_positions(state.fluid, dt);
     if (box_.any()) wrap_positions(state.fluid);
     update_pressure(state.fluid);
-    guard_.check_positions(state);
+    check_guard(state, true);
     update_neighbours(state);
   }
   const Vec<Dim> b = body_force.at(state.time);
@@ -205,10 +270,11 @@ void Integrator<Dim>::step(SimulationState<Dim>& state, const BodyForce<Dim>& bo
   update_viscous_correction(state);
   rates_.evaluate_acceleration(state.fluid, state.walls, wall_cells_, b);
   boundary_.add_acceleration(state.fluid, state.boundary, rates_.viscous_scales());
+  if (decomposition_) decomposition_->update_halo_accelerations(state.fluid);
   half_kick(state.fluid, 0.5 * dt);
   state.dt = dt;
   state.min_dt = state.min_dt > 0.0 ? std::min(state.min_dt, dt) : dt;
-  guard_.check(state);
+  check_guard(state, false);
 }
 
 template class Integrator<2>;

@@ -42,11 +42,41 @@ class CellList {
   }
   const PeriodicBox<Dim>& box() const { return box_; }
 
+  // Slightly larger cells than radius / cells_per_radius, so that rounding in floor() can never
+  // put two points closer than the radius more than cells_per_radius cells apart.
+  static double cell_size_for(double radius, int cells_per_radius) {
+    return radius / std::max(1, cells_per_radius) * (1.0 + 1e-12);
+  }
+
+  // A point's cell on a grid of dims cells from origin (clamped into it), and a cell's place in
+  // the order the cells are stored in (axis 0 fastest): what a decomposed run needs to number
+  // its particles as this sort does.
+  static std::array<long, Dim> grid_coordinates(const VecD& x, const VecD& origin,
+                                                double inverse_cell_size,
+                                                const std::array<long, Dim>& dims) {
+    std::array<long, Dim> c;
+    for (int d = 0; d < Dim; ++d) {
+      c[d] = std::clamp(floor_to_long((x[d] - origin[d]) * inverse_cell_size), 0L, dims[d] - 1);
+    }
+    return c;
+  }
+  static long linear_index(const std::array<long, Dim>& c, const std::array<long, Dim>& dims) {
+    long index = 0;
+    for (int d = Dim - 1; d >= 0; --d) index = index * dims[d] + c[d];
+    return index;
+  }
+  // The number of cells along each axis over [lower, upper] (non-periodic axes).
+  static std::array<long, Dim> grid_dims(const VecD& lower, const VecD& upper,
+                                         double inverse_cell_size) {
+    std::array<long, Dim> dims;
+    for (int d = 0; d < Dim; ++d)
+      dims[d] = floor_to_long((upper[d] - lower[d]) * inverse_cell_size) + 1;
+    return dims;
+  }
+
   void build(const std::vector<VecD>& points, double radius, int cells_per_radius = 1) {
-    // Slightly larger cells so that rounding in floor() can never put two points closer than
-    // the radius more than cells_per_radius cells apart.
     reach_ = std::max(1, cells_per_radius);
-    cell_size_ = radius / reach_ * (1.0 + 1e-12);
+    cell_size_ = cell_size_for(radius, cells_per_radius);
     inverse_cell_size_ = 1.0 / cell_size_;
     const std::size_t n = points.size();
     set_grid(points);
@@ -183,10 +213,8 @@ class CellList {
                               " for " + std::to_string(n) +
                               " points: some are far from the others");
     }
-    for (int d = 0; d < Dim; ++d) {
-      origin_[d] = lo[d];
-      dims_[d] = floor_to_long((hi[d] - lo[d]) * inverse_cell_size_) + 1;
-    }
+    for (int d = 0; d < Dim; ++d) origin_[d] = lo[d];
+    dims_ = grid_dims(origin_, VecD(Eigen::Map<const VecD>(hi.data())), inverse_cell_size_);
     if (periodic_) set_periodic_grid();
   }
 
@@ -269,16 +297,10 @@ class CellList {
   }
 
   std::array<long, Dim> coordinates(const VecD& x) const {
-    std::array<long, Dim> c;
-    for (int d = 0; d < Dim; ++d) {
-      c[d] = std::clamp(floor_to_long((x[d] - origin_[d]) * inverse_cell_size_), 0L, dims_[d] - 1);
-    }
-    return c;
+    return grid_coordinates(x, origin_, inverse_cell_size_, dims_);
   }
   long linear(const std::array<long, Dim>& c) const {
-    long index = 0;
-    for (int d = Dim - 1; d >= 0; --d) index = index * dims_[d] + c[d];
-    return index;
+    return linear_index(c, dims_);
   }
 
   PeriodicBox<Dim> box_;

@@ -6,6 +6,7 @@
 #include "sloshsph/body_force.hpp"
 #include "sloshsph/boundary.hpp"
 #include "sloshsph/cell_list.hpp"
+#include "sloshsph/decomposition.hpp"
 #include "sloshsph/eos.hpp"
 #include "sloshsph/guard.hpp"
 #include "sloshsph/periodic.hpp"
@@ -48,6 +49,14 @@ class Integrator {
   double stable_dt(const SimulationState<Dim>& state) const;
   // Advances the state by dt (time, step, particles), then runs the blow-up guard.
   void step(SimulationState<Dim>& state, const BodyForce<Dim>& body_force, double dt);
+
+  // Runs the fluid decomposed over ranks (issue 18): the state's fluid is then this rank's
+  // owned particles and halo copies, and every call above is collective. Set it before
+  // initialise(), on a state whose fluid the decomposition has adopted. The schemes whose
+  // per-particle passes the halo does not yet carry (Adami walls, kernel and viscous
+  // corrections, Antuono's diffusion, shifting, periodic axes) are refused with
+  // std::invalid_argument naming the case key.
+  void set_decomposition(SlabDecomposition<Dim>* decomposition);
 
   // Velocity damping with time constant tau (0: none), an aid for settling phases only: it
   // removes the kinetic energy of start-up transients, and is not physics.
@@ -95,6 +104,9 @@ class Integrator {
 
  private:
   bool reorder_step(const SimulationState<Dim>& state) const;
+  // The guard on this rank's rows, then (decomposed) its figures reduced over the ranks and a
+  // stop on one rank a stop on all.
+  void check_guard(SimulationState<Dim>& state, bool positions_only) const;
   // At a rebuild: the skin for the new candidates, from how many steps the old ones lasted
   // and whether they ran out (a particle moved half the skin) or were ended by a reorder.
   // Only the cost depends on it (the list is exact), so any skin gives the same run.
@@ -118,6 +130,7 @@ class Integrator {
   std::uint64_t candidates_step_ = 0;  // step at which they were found
   double damping_time_ = 0.0;
   BoundaryModel<Dim> boundary_;  // Adami dummy particles; inert when the case has none
+  SlabDecomposition<Dim>* decomposition_ = nullptr;  // none: the whole fluid is here
 };
 
 extern template class Integrator<2>;

@@ -69,28 +69,36 @@ struct ParticleSet {
   }
 };
 
+// Calls f(set.array, others.array...) for every per-particle array of the sets, in one fixed
+// order: the one list of fields that copying, permuting and packing particles all go through.
+template <class F, class Set, class... Others>
+void for_each_array(F&& f, Set& set, Others&... others) {
+  f(set.position, others.position...);
+  f(set.velocity, others.velocity...);
+  f(set.density, others.density...);
+  f(set.pressure, others.pressure...);
+  f(set.mass, others.mass...);
+  f(set.kind, others.kind...);
+  f(set.origin, others.origin...);
+  f(set.segment, others.segment...);
+  f(set.id, others.id...);
+  f(set.acceleration, others.acceleration...);
+  f(set.density_rate, others.density_rate...);
+  f(set.wall_force, others.wall_force...);
+  f(set.normal, others.normal...);
+}
+
 template <int Dim>
 void ParticleSet<Dim>::permute(const std::vector<Index>& order, ParticleSet& out) const {
   const std::size_t n = order.size();
-  out.resize(n);
   // A gather: every output slot is written once, so the copy parallelises without races.
+  for_each_array(
+      [&](auto& to, const auto& from) {
+        to.resize(n);
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const Index j = order[i];
-    out.position[i] = position[j];
-    out.velocity[i] = velocity[j];
-    out.density[i] = density[j];
-    out.pressure[i] = pressure[j];
-    out.mass[i] = mass[j];
-    out.kind[i] = kind[j];
-    out.origin[i] = origin[j];
-    out.segment[i] = segment[j];
-    out.id[i] = id[j];
-    out.acceleration[i] = acceleration[j];
-    out.density_rate[i] = density_rate[j];
-    out.wall_force[i] = wall_force[j];
-    out.normal[i] = normal[j];
-  }
+        for (std::size_t i = 0; i < n; ++i) to[i] = from[order[i]];
+      },
+      out, *this);
 }
 
 }  // namespace sloshsph
