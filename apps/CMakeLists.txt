@@ -1,6 +1,7 @@
 add_executable(sloshsph main.cpp run_command.cpp bench_command.cpp progress.cpp)
 target_sources(sloshsph PRIVATE signals.cpp child_runs.cpp sweep_command.cpp converge_command.cpp)
-target_sources(sloshsph PRIVATE validate_command.cpp case_lookup.cpp build_info.cpp)
+target_sources(sloshsph PRIVATE validate_command.cpp case_lookup.cpp build_info.cpp
+                                rank_session.cpp)
 target_compile_definitions(sloshsph PRIVATE SLOSHSPH_CASES_DIR="${PROJECT_SOURCE_DIR}/cases"
                                             SLOSHSPH_VERSION="${PROJECT_VERSION}")
 # The commit is read at every build, so that --version names the tree that was built.
@@ -16,6 +17,12 @@ target_link_libraries(sloshsph PRIVATE sloshsph_solver sloshsph_warnings sloshsp
 if(TARGET sloshsph_viz)
   target_link_libraries(sloshsph PRIVATE sloshsph_viz)
   target_compile_definitions(sloshsph PRIVATE SLOSHSPH_HAVE_VIZ)
+endif()
+
+# Decomposed runs under mpirun (issue 18), where the MPI communicator is built.
+if(TARGET sloshsph_mpi)
+  target_link_libraries(sloshsph PRIVATE sloshsph_mpi)
+  target_compile_definitions(sloshsph PRIVATE SLOSHSPH_HAVE_MPI)
 endif()
 
 install(TARGETS sloshsph RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,6 +4,7 @@
 #include "case_lookup.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
+#include "rank_session.hpp"
 #include "signals.hpp"
 #include "sloshsph/case.hpp"
 #include "sloshsph/checkpoint.hpp"
@@ -62,21 +63,21 @@ void write_json(const std::filesystem::path& file, const Json& value) {
 template <class Run>
 void print_summary(const Run& run, const Json& summary) {
   std::printf("\nsummary of %s\n", run.spec().name.c_str());
-  std::printf("  fluid particles          %zu (walls %zu)\n", run.state().fluid.size(),
-              run.state().walls.size());
+  std::printf("  fluid particles          %zu (walls %zu)\n", run.global_state().fluid.size(),
+              run.global_state().walls.size());
   std::printf("  steps                    %llu, smallest dt %.3e s\n",
-              static_cast<unsigned long long>(run.state().step), run.state().min_dt);
+              static_cast<unsigned long long>(run.global_state().step), run.global_state().min_dt);
   std::printf("  wall time                %.2f s\n", summary["wall_seconds"].get<double>());
   std::printf("  particle-steps per s     %.3e\n",
               summary["particle_steps_per_second"].get<double>());
-  std::printf("  largest |rho/rho0 - 1|   %.4f %%%s\n", 100.0 * run.state().max_compression,
-              run.state().max_compression > 0.01
+  std::printf("  largest |rho/rho0 - 1|   %.4f %%%s\n", 100.0 * run.global_state().max_compression,
+              run.global_state().max_compression > 0.01
                   ? "  (over 1 %: impacts reach v / c0; raise c0 for less)"
                   : "");
   // Against the highest phase c0: speeds peak in the most violent phase.
-  const double mach = run.state().max_speed / summary["c0"].get<double>();
+  const double mach = run.global_state().max_speed / summary["c0"].get<double>();
   std::printf(
-      "  largest speed            %.3f m/s = %.3f c0%s\n", run.state().max_speed, mach,
+      "  largest speed            %.3f m/s = %.3f c0%s\n", run.global_state().max_speed, mach,
       mach > 0.1 ? "  (over 0.1 c0: raise the phase's sound_speed.expected_max_speed)" : "");
   for (const auto& phase : summary["phases"]) {
     if (!phase.contains("wall_seconds")) continue;  // continued from an older checkpoint
@@ -191,11 +192,13 @@ struct RunInputs {
 };
 
 template <int Dim>
-int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag);
+int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSession& session);
 
 }  // namespace
 
 int run_command(const std::vector<std::string>& args) {
+  // MPI (under mpirun) first, so that the stop handlers below are the ones that stay.
+  const RankSession session;
   // From the start: a signal during set-up or restore stops at once (nothing to save yet).
   const std::atomic<bool>& stop_flag = install_stop_signal_handlers();
   RunInputs inputs;
@@ -215,21 +218,20 @@ int run_command(const std::vector<std::string>& args) {
     spec = parse_case(document, std::filesystem::path(arguments.case_file).parent_path(), hook);
     // Before anything is placed: a case that cannot fit is refused at once.
     check_resources(spec, available_memory_bytes());
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+  } catch (const std::exception& e) {  // every rank sees the same: rank 0 says it
+    if (session.root()) std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
   if (arguments.threads > 0) omp_set_num_threads(arguments.threads);
-  return spec.dimension == 3 ? run_case<3>(inputs, stop_flag) : run_case<2>(inputs, stop_flag);
+  return spec.dimension == 3 ? run_case<3>(inputs, stop_flag, session)
+                             : run_case<2>(inputs, stop_flag, session);
 }
 
 namespace {
 
 template <int Dim>
-int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
+int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSession& session) {
+  const bool root = session.root();
   const RunArguments& arguments = inputs.arguments;
   CaseSpec& spec = inputs.spec;
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -239,16 +241,28 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
     const std::filesystem::path out =
         arguments.out ? *arguments.out : std::filesystem::path("runs") / spec.name;
     BasicTankRun<Dim> run(spec);
-    spec.resolved["derived"]["fluid_particles"] = run.state().fluid.size();
+    if (session.size() > 1) {
+      try {
+        run.decompose(session.communicator());
+      } catch (const std::invalid_argument& e) {  // the same on every rank
+        if (root) std::fprintf(stderr, "error: %s on %d ranks\n", e.what(), session.size());
+        return 2;
+      }
+    }
+    spec.resolved["derived"]["ranks"] = session.size();
+    spec.resolved["derived"]["fluid_particles"] = run.fill_particles();
     spec.resolved["derived"]["wall_particles"] = run.state().walls.size();
     spec.resolved["derived"]["threads"] = omp_get_max_threads();
     spec.resolved["build"] = build_info();  // after the run's copy: checkpoints do not hold it
-    if (run.state().fluid.size() == 0) {
-      std::fprintf(stderr, "error: /fill: the fill places no fluid particles\n");
+    if (run.fill_particles() == 0) {
+      if (root) std::fprintf(stderr, "error: /fill: the fill places no fluid particles\n");
       return 2;
     }
-    std::filesystem::create_directories(out);
-    write_json(out / "resolved.json", spec.resolved);
+    // Rank 0 writes every output; the other ranks only step their share.
+    if (root) {
+      std::filesystem::create_directories(out);
+      write_json(out / "resolved.json", spec.resolved);
+    }
     std::string sound_speeds;
     for (const auto& phase : spec.phases) {
       char text[64];
@@ -261,28 +275,37 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
         sound_speeds += text;
       }
     }
-    std::fprintf(stderr,
-                 "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %s m/s, %d "
-                 "threads -> %s\n",
-                 spec.name.c_str(), run.state().fluid.size(), run.state().walls.size(),
-                 spec.model.dx, sound_speeds.c_str(), omp_get_max_threads(), out.string().c_str());
-    attach_case_analyzers(run, out);
+    std::string ranks;
+    if (session.size() > 1) ranks = std::to_string(session.size()) + " ranks x ";
+    if (root) {
+      std::fprintf(stderr,
+                   "sloshsph: %s: %zu fluid and %zu wall particles, dx = %g m, c0 = %s m/s, %s%d "
+                   "threads -> %s\n",
+                   spec.name.c_str(), run.fill_particles(), run.state().walls.size(), spec.model.dx,
+                   sound_speeds.c_str(), ranks.c_str(), omp_get_max_threads(),
+                   out.string().c_str());
+      attach_case_analyzers(run, out);
 #ifdef SLOSHSPH_HAVE_VIZ
-    for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
+      for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
 #endif
+    }
     if (arguments.from) {
       try {
         run.restore(read_checkpoint<Dim>(*arguments.from));
-      } catch (const CheckpointError& e) {
-        std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(), e.what());
+      } catch (const CheckpointError& e) {  // every rank reads the same file
+        if (root) {
+          std::fprintf(stderr, "error: --from %s: %s\n", arguments.from->string().c_str(),
+                       e.what());
+        }
         return 2;
       }
-      std::fprintf(
-          stderr, "sloshsph: continuing from %s: step %llu, phase %s, t = %.6g s\n",
-          arguments.from->string().c_str(), static_cast<unsigned long long>(run.state().step),
-          run.current_phase() < spec.phases.size() ? spec.phases[run.current_phase()].name.c_str()
-                                                   : "end",
-          run.state().time);
+      if (root)
+        std::fprintf(
+            stderr, "sloshsph: continuing from %s: step %llu, phase %s, t = %.6g s\n",
+            arguments.from->string().c_str(), static_cast<unsigned long long>(run.state().step),
+            run.current_phase() < spec.phases.size() ? spec.phases[run.current_phase()].name.c_str()
+                                                     : "end",
+            run.state().time);
     }
     if (spec.output.checkpoints) {
       run.set_checkpoint_plan({out, spec.output.checkpoint_every, [](const std::string& message) {
@@ -295,12 +318,14 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
     bool finished = false;
     try {
       set_graceful_stop(true);  // while it steps, a first signal stops it with a checkpoint
-      finished = run.run([&](const ProgressInfo& info) { printer(info); });
+      ProgressCallback progress;
+      if (root) progress = [&](const ProgressInfo& info) { printer(info); };
+      finished = run.run(progress);
       set_graceful_stop(false);
-    } catch (const BlowUp& e) {
+    } catch (const BlowUp& e) {  // every rank's guard stops at the same step
       set_graceful_stop(false);
       printer.finish();
-      std::fprintf(stderr, "error: %s\n", e.what());
+      if (root) std::fprintf(stderr, "error: %s\n", e.what());
       status = 3;
     } catch (const OutputError& e) {
       set_graceful_stop(false);
@@ -308,20 +333,22 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
       // cuts them back to its length and writes the rest.
       printer.finish();
       report_output_error(e, run, arguments, out);
-      return output_error_status;
+      return session.stop_all(output_error_status);
     }
     printer.finish();
     const int signal = received_stop_signal();
     const bool interrupted = status == 0 && !finished && signal != 0;
     if (interrupted) status = exit_status_for_signal(signal);
+    if (!root) return status;
     Json summary = run.summary();
+    summary["ranks"] = session.size();
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
     summary["build"] = build_info();
     try {
       write_json(out / "summary.json", summary);
     } catch (const OutputError& e) {
       report_output_error(e, run, arguments, out);
-      return output_error_status;
+      return session.stop_all(output_error_status);
     }
     print_summary(run, summary);
 #ifdef SLOSHSPH_HAVE_VIZ
@@ -348,10 +375,14 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag) {
     return status;
   } catch (const OutputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return output_error_status;
+    return session.stop_all(output_error_status);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    if (session.size() > 1) {
+      std::fprintf(stderr, "error: rank %d of %d: %s\n", session.rank(), session.size(), e.what());
+    } else {
+      std::fprintf(stderr, "error: %s\n", e.what());
+    }
+    return session.stop_all(1);
   }
 }
 

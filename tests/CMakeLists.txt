@@ -106,10 +106,40 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
       COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
               $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
               resolution.dx=0.005)
-    set_tests_properties(decomposition_bit_identical_on_${ranks}_ranks PROPERTIES TIMEOUT 300
+    # Stopped mid-phase after 300 steps, checkpointed by rank 0, continued decomposed: the
+    # whole run's final state.
+    add_test(NAME decomposition_restart_bit_identical_on_${ranks}_ranks
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+              $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 300
+              --restart ${CMAKE_CURRENT_BINARY_DIR}/decomposition_restart_${ranks}
+              resolution.dx=0.005 phases.0.duration=0.03)
+    foreach(test decomposition_bit_identical_on_${ranks}_ranks
+                 decomposition_restart_bit_identical_on_${ranks}_ranks)
+      set_tests_properties(${test} PROPERTIES TIMEOUT 300
+        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+      if(SLOSHSPH_SANITIZE MATCHES "address")
+        set_tests_properties(${test} PROPERTIES
+          ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+      endif()
+    endforeach()
+  endforeach()
+endif()
+
+# Issue 18 end to end: the command line under mpiexec against one process (and the settle's
+# checkpoint continued on another rank count).
+if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  foreach(pair "2;1" "3;2")
+    list(GET pair 0 ranks)
+    list(GET pair 1 continue_ranks)
+    add_test(NAME run_on_${ranks}_ranks_writes_the_one_process_outputs
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_on_ranks.sh $<TARGET_FILE:sloshsph>
+              ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases
+              ${CMAKE_CURRENT_BINARY_DIR}/run_on_${ranks}_ranks ${ranks} ${continue_ranks})
+    set_tests_properties(run_on_${ranks}_ranks_writes_the_one_process_outputs PROPERTIES
+      TIMEOUT 600
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
     if(SLOSHSPH_SANITIZE MATCHES "address")
-      set_tests_properties(decomposition_bit_identical_on_${ranks}_ranks PROPERTIES
+      set_tests_properties(run_on_${ranks}_ranks_writes_the_one_process_outputs PROPERTIES
         ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
     endif()
   endforeach()

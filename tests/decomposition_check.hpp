@@ -3,11 +3,14 @@
 // first phase stepped by one process and by a decomposition over the communicator's ranks, then
 // every fluid array of the gathered decomposed state compared with the one-process state, bit
 // for bit.
+#include <atomic>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 #include <string>
 
 #include "sloshsph/case.hpp"
+#include "sloshsph/checkpoint.hpp"
 #include "sloshsph/communicator.hpp"
 #include "sloshsph/decomposition.hpp"
 #include "sloshsph/integrator.hpp"
@@ -90,6 +93,57 @@ inline DecompositionComparison compare_decomposed_run(const CaseSpec& spec,
       s << "clocks: t " << part.time << " against " << whole.time << ", compression "
         << part.max_compression << " against " << whole.max_compression;
       if (out.first_difference.empty()) out.first_difference = s.str();
+    }
+  }
+  return out;
+}
+
+// The case run whole, and run decomposed over comm's ranks with a stop (as a signal makes one)
+// after stop_after steps, its checkpoint (written by rank 0 into directory), and a continue
+// from it in a fresh decomposed run. Rank 0 compares the continued run's final fluid and wall
+// forces with the whole run's, bit for bit.
+inline DecompositionComparison compare_decomposed_restart(const CaseSpec& spec,
+                                                          const Communicator& comm,
+                                                          std::uint64_t stop_after,
+                                                          const std::filesystem::path& directory) {
+  TankRun whole(spec);
+  whole.run();
+
+  DecompositionComparison out;
+  out.particles = whole.fill_particles();
+  out.steps = whole.state().step;
+  out.time = whole.state().time;
+  {
+    TankRun first(spec);
+    first.decompose(comm);
+    std::atomic<bool> stop{false};
+    first.set_stop_flag(&stop);
+    first.set_checkpoint_plan({directory, 0.0, {}});
+    ProgressCallback progress;
+    if (comm.rank() == 0) {
+      progress = [&](const ProgressInfo& info) { stop = info.step >= stop_after; };
+    }
+    if (first.run(progress)) throw std::logic_error("the run finished before its stop");
+  }
+  comm.any(false);  // every rank waits for rank 0's checkpoint
+  TankRun second(spec);
+  second.decompose(comm);
+  second.restore(read_checkpoint<2>(directory / "checkpoint.h5"));
+  second.run();
+  out.migrated = second.decomposition()->migrated();
+  out.owned = second.decomposition()->owned_count();
+  out.largest_halo = second.decomposition()->halo_count();
+  if (comm.rank() == 0) {
+    const SimulationState<2>& continued = second.global_state();
+    out.differing = count_differences(continued.fluid, whole.state().fluid, out.first_difference);
+    for (std::size_t w = 0; w < whole.state().walls.size(); ++w) {
+      const Vec<2>& a = continued.walls.wall_force[w];
+      const Vec<2>& b = whole.state().walls.wall_force[w];
+      if (std::memcmp(&a, &b, sizeof a) == 0) continue;
+      if (out.differing++ == 0) out.first_difference = "wall force " + std::to_string(w);
+    }
+    if (continued.step != whole.state().step || continued.time != whole.state().time) {
+      if (out.differing++ == 0) out.first_difference = "the clocks";
     }
   }
   return out;

@@ -37,6 +37,16 @@ TEST(Decomposition, OneRankRunMatchesWithAndWithoutReorders) {
   }
 }
 
+// A decomposed run stopped mid-phase, checkpointed and continued in a fresh decomposed run
+// ends where the whole run ends: the checkpoint's rates reach the rows by particle id.
+TEST(Decomposition, OneRankStopCheckpointAndContinueIsTheWholeRunBitForBit) {
+  const SingleRankCommunicator comm;
+  const DecompositionComparison c = compare_decomposed_restart(
+      lennard_jones_dam_break({"phases.0.duration=0.04"}), comm, 250, scratch_dir("restart"));
+  EXPECT_GT(c.steps, 400u);
+  EXPECT_EQ(c.differing, 0u) << c.first_difference;
+}
+
 TEST(Decomposition, SchemesTheHaloDoesNotCarryAreRefusedByKey) {
   const SingleRankCommunicator comm;
   SlabDecomposition<2> decomposition(comm);

@@ -69,6 +69,11 @@ bool SampleClock::due(double time) {
   return recording_ && sample_due(time, every_, next_);
 }
 
+bool SampleClock::would_be_due(double time) const {
+  double next = next_;
+  return recording_ && sample_due(time, every_, next);
+}
+
 void SampleClock::save(Json& saved) const {
   saved["recording"] = recording_;
   saved["next"] = next_;

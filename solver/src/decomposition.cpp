@@ -326,6 +326,29 @@ ParticleSet<Dim> SlabDecomposition<Dim>::gather(const ParticleSet<Dim>& fluid, i
   return sorted;
 }
 
+template <int Dim>
+void SlabDecomposition<Dim>::gather_wall_forces(const ParticleSet<Dim>& walls,
+                                                ParticleSet<Dim>& whole, int root) const {
+  std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm_.size()));
+  ByteBuffer& rows = outgoing[static_cast<std::size_t>(root)];
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    if (slabs_drawn_ && owner_of_column(column(walls.position[w])) != comm_.rank()) continue;
+    append_bytes(rows, static_cast<std::uint32_t>(w));
+    append_bytes(rows, walls.wall_force[w]);
+  }
+  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  if (comm_.rank() != root) return;
+  whole.wall_force.resize(walls.size());
+  for (const ByteBuffer& from : incoming) {
+    std::size_t offset = 0;
+    while (offset < from.size()) {
+      std::uint32_t w = 0;
+      read_bytes(from, offset, w);
+      read_bytes(from, offset, whole.wall_force.at(w));
+    }
+  }
+}
+
 template class SlabDecomposition<2>;
 template class SlabDecomposition<3>;
 

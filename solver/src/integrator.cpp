@@ -72,6 +72,7 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
   };
   if (decomposition) {
     if (model_.wall_model == WallModel::adami) refuse("/walls/model adami");
+    if (model_.no_slip) refuse("/walls/no_slip");
     if (model_.kernel_correction) refuse("/physics/kernel_correction");
     if (model_.viscous_correction) refuse("/physics/viscous_correction");
     if (model_.shifting) refuse("/physics/shifting");

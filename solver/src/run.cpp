@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 namespace sloshsph {
 namespace {
@@ -221,14 +222,55 @@ BasicTankRun<Dim>::BasicTankRun(const CaseSpec& spec)
       set_taylor_green(*spec_.fill.taylor_green, integrator_.eos(), state_.fluid);
   }
   state_.sound_speed = integrator_.eos().c0;
+  fluid_particles_ = state_.fluid.size();
+}
+
+template <int Dim>
+void BasicTankRun<Dim>::decompose(const Communicator& comm) {
+  auto decomposition = std::make_unique<SlabDecomposition<Dim>>(comm);
+  integrator_.set_decomposition(decomposition.get());  // refuses what it cannot carry
+  decomposition_ = std::move(decomposition);
+  global_ = state_;
+  decomposition_->adopt(state_.fluid);
+  if (comm.rank() != 0) global_.fluid = ParticleSet<Dim>{};
+}
+
+template <int Dim>
+void BasicTankRun<Dim>::refresh_global_state(bool with_fluid) {
+  if (!decomposition_) return;
+  global_.time = state_.time;
+  global_.step = state_.step;
+  global_.dt = state_.dt;
+  global_.max_compression = state_.max_compression;
+  global_.min_dt = state_.min_dt;
+  global_.max_speed = state_.max_speed;
+  global_.step_compression = state_.step_compression;
+  global_.step_speed = state_.step_speed;
+  global_.sound_speed = state_.sound_speed;
+  decomposition_->gather_wall_forces(state_.walls, global_.walls);
+  if (with_fluid) global_.fluid = decomposition_->gather(state_.fluid);
+}
+
+template <int Dim>
+bool BasicTankRun<Dim>::fluid_wanted_after_step() const {
+  for (const auto& a : analyzers_) {
+    if (a->reads_fluid_after_step(state_.time)) return true;
+  }
+  const bool recording = phase_index_ >= spec_.phases.size() || spec_.phases[phase_index_].record;
+  for (const auto& o : observers_) {
+    if (recording && o.trigger.due(state_.time)) return true;
+  }
+  return false;
 }
 
 template <int Dim>
 void BasicTankRun<Dim>::use_phase_sound_speed() {
   const ModelParameters model = phase_model(spec_, phase_index_, state_.time);
-  if (integrator_.eos().c0 != model.c0)
+  if (integrator_.eos().c0 != model.c0) {
     integrator_ =
         Integrator<Dim>(model, spec_.time, make_guard<Dim>(spec_), periodic_box<Dim>(spec_));
+    if (decomposition_) integrator_.set_decomposition(decomposition_.get());
+  }
   if (state_.sound_speed == model.c0) return;
   // Same pressures under the new equation of state: the densities move, the forces do not, so
   // the change of c0 launches no pressure wave. Tension is clamped at the new c0's pressure at
@@ -257,8 +299,9 @@ FrameState BasicTankRun<Dim>::frame_state() const {
   f.time = state_.time;
   f.phase = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
   f.step = state_.step;
-  f.fluid = state_.fluid.view();
-  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), state_.fluid);
+  const SimulationState<Dim>& whole = global_state();
+  f.fluid = whole.fluid.view();
+  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), whole.fluid);
   const Vec<Dim> cog =
       t.total_mass > 0.0 ? Vec<Dim>(t.total_moment / t.total_mass) : Vec<Dim>::Zero();
   f.centre_of_gravity = Eigen::Vector3d::Zero();
@@ -288,7 +331,8 @@ void BasicTankRun<Dim>::begin_phase() {
   const PhaseSpec& phase = spec_.phases[phase_index_];
   body_force_ = phase_body_force<Dim>(spec_, phase);
   prepare_integrator(phase);
-  for (auto& a : analyzers_) a->begin_phase(phase, state_);
+  refresh_global_state(true);
+  for (auto& a : analyzers_) a->begin_phase(phase, global_state());
   for (auto& o : observers_) o.trigger.restore(state_.time, 0);
   next_checkpoint_time_ = state_.time + checkpoint_plan_.every;
   if (!observers_begun_) {
@@ -301,10 +345,11 @@ void BasicTankRun<Dim>::begin_phase() {
 
 template <int Dim>
 void BasicTankRun<Dim>::end_phase() {
-  for (auto& a : analyzers_) a->end_phase(state_);
+  refresh_global_state(true);
+  for (auto& a : analyzers_) a->end_phase(global_state());
   PhaseReport report;
   report.name = spec_.phases[phase_index_].name;
-  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), state_.fluid);
+  const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), global_state().fluid);
   for (std::size_t c = 0; c < t.mass.size(); ++c)
     report.fill_fractions.push_back(compartment_fill(geometry(), c, t.mass[c], spec_.model.rho0));
   report.wall_seconds_at_end = elapsed_wall_seconds();
@@ -313,12 +358,19 @@ void BasicTankRun<Dim>::end_phase() {
   ++phase_index_;
   phase_started_ = false;
   state_.time = 0.0;
+  global_.time = 0.0;
   checkpoint_phase_end(report.name);
 }
 
 template <int Dim>
 bool BasicTankRun<Dim>::checkpoint_to(const std::string& file_name) {
   if (checkpoint_plan_.directory.empty()) return false;
+  if (decomposition_) {
+    // Rank 0 writes the gathered state: the file a one-process run writes, which any rank
+    // count continues from.
+    refresh_global_state(true);
+    if (decomposition_->communicator().rank() != 0) return true;
+  }
   const std::filesystem::path file = checkpoint_plan_.directory / file_name;
   try {
     save_checkpoint(file);
@@ -353,7 +405,7 @@ template <int Dim>
 BasicRunSnapshot<Dim> BasicTankRun<Dim>::snapshot() const {
   Snapshot s;
   s.resolved_case = spec_.resolved;
-  s.state = state_;
+  s.state = global_state();
   s.phase_index = phase_index_;
   s.phase_started = phase_started_;
   s.phase_name = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
@@ -386,7 +438,7 @@ double BasicTankRun<Dim>::elapsed_wall_seconds() const {
 template <int Dim>
 void BasicTankRun<Dim>::restore(const Snapshot& s) {
   const auto problems =
-      checkpoint_incompatibilities(s, spec_.resolved, state_.fluid.size(), state_.walls.size());
+      checkpoint_incompatibilities(s, spec_.resolved, fluid_particles_, state_.walls.size());
   if (!problems.empty()) {
     std::string what = "the checkpoint does not fit this case:";
     for (const auto& p : problems) what += "\n  " + p;
@@ -396,6 +448,10 @@ void BasicTankRun<Dim>::restore(const Snapshot& s) {
   ParticleSet<Dim> boundary = std::move(state_.boundary);
   state_ = s.state;
   state_.boundary = std::move(boundary);
+  if (decomposition_) {
+    global_ = state_;
+    decomposition_->adopt(state_.fluid);
+  }
   phase_index_ = s.phase_index;
   phase_started_ = s.phase_started;
   reports_ = s.reports;
@@ -438,15 +494,28 @@ void BasicTankRun<Dim>::restore(const Snapshot& s) {
         " m/s, this phase has c0 = " + std::to_string(c0_now) +
         " m/s at t = " + std::to_string(state_.time) + " s");
   }
-  SimulationState<Dim> carried = state_;
+  SimulationState<Dim> carried = decomposition_ ? global_ : state_;
   prepare_integrator(phase);
-  if (state_.fluid.id != carried.fluid.id) {
-    throw std::logic_error("restore: rebuilding the neighbour grid reordered the particles");
+  if (decomposition_) {
+    // This rank's rows (in the same order) take the checkpoint's rates by particle id.
+    std::unordered_map<std::int64_t, std::size_t> row_of;
+    for (std::size_t i = 0; i < carried.fluid.size(); ++i) row_of[carried.fluid.id[i]] = i;
+    auto& local = state_.fluid;
+    for (std::size_t i = 0; i < local.size(); ++i) {
+      const std::size_t from = row_of.at(local.id[i]);
+      local.acceleration[i] = carried.fluid.acceleration[from];
+      local.density_rate[i] = carried.fluid.density_rate[from];
+    }
+    refresh_global_state(true);
+  } else {
+    if (state_.fluid.id != carried.fluid.id) {
+      throw std::logic_error("restore: rebuilding the neighbour grid reordered the particles");
+    }
+    state_ = std::move(carried);
   }
-  state_ = std::move(carried);
   for (auto& a : analyzers_) {
     const std::string key = a->checkpoint_key();
-    if (key.empty() || !s.analyzers.contains(key)) a->begin_phase(phase, state_);
+    if (key.empty() || !s.analyzers.contains(key)) a->begin_phase(phase, global_state());
   }
 }
 
@@ -518,7 +587,7 @@ bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_
     info.steps_per_second =
         elapsed > 0.0 ? static_cast<double>(steps_run_ - first_step) / elapsed : 0.0;
     info.eta_seconds = eta(elapsed);
-    info.particles = state_.fluid.size();
+    info.particles = fluid_particles_;
     progress(info);
   };
 
@@ -535,6 +604,8 @@ bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_
       const PhaseSpec& phase = spec_.phases[phase_index_];
       while (state_.time < phase.duration * (1.0 - 1e-12)) {
         stopped_by_flag = stop_flag_ && stop_flag_->load();
+        // A signal reaches the ranks at different steps: all stop at the first that saw one.
+        if (decomposition_) stopped_by_flag = decomposition_->communicator().any(stopped_by_flag);
         if (stopped_by_flag || (max_steps && steps_run_ - first_step >= max_steps)) {
           finished = false;
           break;
@@ -549,8 +620,11 @@ bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_
         // A change of c0 applies before anything sees the state, so that a checkpoint written
         // at its time already holds the new c0's densities.
         if (phase.sound_speed_at(state_.time) != state_.sound_speed) prepare_integrator(phase);
+        if (decomposition_) {
+          refresh_global_state(decomposition_->communicator().any(fluid_wanted_after_step()));
+        }
         const Vec<Dim> b = body_force_.at(state_.time);
-        for (auto& a : analyzers_) a->after_step(state_, b);
+        for (auto& a : analyzers_) a->after_step(global_state(), b);
         notify_observers(false);
         if (checkpoint_plan_.every > 0.0 &&
             state_.time >= next_checkpoint_time_ - 1e-9 * checkpoint_plan_.every &&
@@ -588,14 +662,14 @@ template <int Dim>
 Json BasicTankRun<Dim>::summary() const {
   Json s = Json::object();
   s["case"] = spec_.name;
-  s["fluid_particles"] = state_.fluid.size();
+  s["fluid_particles"] = fluid_particles_;
   s["wall_particles"] = state_.walls.size();
   s["steps"] = state_.step;
   s["wall_seconds"] = wall_seconds_;
   s["particle_steps_per_second"] =
-      wall_seconds_ > 0.0 ? static_cast<double>(steps_run_) *
-                                static_cast<double>(state_.fluid.size()) / wall_seconds_
-                          : 0.0;
+      wall_seconds_ > 0.0
+          ? static_cast<double>(steps_run_) * static_cast<double>(fluid_particles_) / wall_seconds_
+          : 0.0;
   s["max_compression"] = state_.max_compression;
   s["min_dt"] = state_.min_dt;
   s["max_speed"] = state_.max_speed;
@@ -638,7 +712,7 @@ Json BasicTankRun<Dim>::summary() const {
       phase["wall_seconds_per_simulated_second"] =
           spec_.phases[p].duration > 0.0 ? wall / spec_.phases[p].duration : 0.0;
       phase["particle_steps_per_second"] =
-          wall > 0.0 ? static_cast<double>(steps) * static_cast<double>(state_.fluid.size()) / wall
+          wall > 0.0 ? static_cast<double>(steps) * static_cast<double>(fluid_particles_) / wall
                      : 0.0;
     }
     phases.push_back(phase);

@@ -1,12 +1,16 @@
 // Issue 18: the dam break (Lennard-Jones walls, Riemann dissipation, Molteni-Colagrossi
 // diffusion) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition must be the
 // one-process run bit for bit: every fluid array, the clock and the largest compression.
-// Usage: decomposition_mpi CASES_DIR STEPS [key=value ...]; exit 0 when identical.
+// With --restart DIR, the run instead goes through a stop after STEPS steps, rank 0's
+// checkpoint in DIR and a continue from it (compare_decomposed_restart).
+// Usage: decomposition_mpi CASES_DIR STEPS [--restart DIR] [key=value ...]; exit 0 when
+// identical.
 #include <mpi.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -22,11 +26,24 @@ int main(int argc, char** argv) {
     const std::size_t steps = std::stoul(argv[2]);
     sloshsph::Json document = sloshsph::load_json_file(cases + "/dam_break.json");
     sloshsph::apply_override(document, "walls.model=\"lennard_jones\"");
-    for (int i = 3; i < argc; ++i) sloshsph::apply_override(document, argv[i]);
+    std::string restart_directory;
+    for (int i = 3; i < argc; ++i) {
+      if (std::string(argv[i]) == "--restart" && i + 1 < argc) {
+        restart_directory = argv[++i];
+      } else {
+        sloshsph::apply_override(document, argv[i]);
+      }
+    }
     const sloshsph::CaseSpec spec =
         sloshsph::parse_case(document, cases, sloshsph::pass_over_in_situ_output());
     const sloshsph::MpiCommunicator comm(MPI_COMM_WORLD);
-    const auto result = sloshsph::testing::compare_decomposed_run(spec, comm, steps);
+    if (!restart_directory.empty() && comm.rank() == 0) {
+      std::filesystem::create_directories(restart_directory);
+    }
+    const auto result =
+        restart_directory.empty()
+            ? sloshsph::testing::compare_decomposed_run(spec, comm, steps)
+            : sloshsph::testing::compare_decomposed_restart(spec, comm, steps, restart_directory);
     // Every rank's figures, in rank order.
     for (int r = 0; r < comm.size(); ++r) {
       if (r == comm.rank()) {

@@ -31,6 +31,10 @@ class BasicAnalyzer {
   virtual void begin_phase(const PhaseSpec& /*phase*/, const SimulationState<Dim>& /*state*/) {}
   // body_force: the body force per unit mass at state.time.
   virtual void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) = 0;
+  // Whether after_step at this time reads the fluid arrays (rather than the walls' forces and
+  // the state's clocks and figures alone). A run decomposed over ranks gathers the fluid for
+  // its analyzers only at the steps where one of them says so.
+  virtual bool reads_fluid_after_step(double /*time*/) const { return true; }
   virtual void end_phase(const SimulationState<Dim>& /*state*/) {}
   virtual void summarise(Json& /*summary*/) const {}
 
@@ -81,6 +85,8 @@ class SampleClock {
   }
   // True once per sample; a long step may skip a sample, it never repeats one.
   bool due(double time);
+  // What due(time) would say, without moving the clock on.
+  bool would_be_due(double time) const;
   bool recording() const { return recording_; }
   void save(Json& saved) const;
   // Checkpoints of analyzers that sampled in every phase carry no "recording".
@@ -104,6 +110,7 @@ class PeriodicHistory {
     clock_.begin_phase(recording, first_sample_time);
   }
   bool due(double time) { return clock_.due(time); }
+  bool would_be_due(double time) const { return clock_.would_be_due(time); }
   std::ostream& row() { return csv_.row(); }
   void end_row() { csv_.end_row(); }
   void save(Json& saved) const;
@@ -160,6 +167,10 @@ class SkinPressureSampler final : public BasicAnalyzer<Dim> {
                       double full_mass);  // the checked compartment's lattice_full_masses
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  // Walls only, but for the analytic check's compartment mass at a row's end.
+  bool reads_fluid_after_step(double time) const override {
+    return check_csv_ && recording_ && time - window_start_ >= every_ * (1.0 - 1e-9);
+  }
   void summarise(Json& summary) const override;
   double analytic_relative_l2() const;
   std::string checkpoint_key() const override { return "pressures"; }
@@ -199,6 +210,7 @@ class CentreOfGravitySampler final : public BasicAnalyzer<Dim> {
                          const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  bool reads_fluid_after_step(double time) const override { return cog_csv_.would_be_due(time); }
   std::string checkpoint_key() const override { return "cog"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
@@ -219,6 +231,7 @@ class SurgeFrontTracker final : public BasicAnalyzer<Dim> {
   SurgeFrontTracker(double dx, double every, const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  bool reads_fluid_after_step(double time) const override { return csv_.would_be_due(time); }
   std::string checkpoint_key() const override { return "front"; }
   Json save_state() const override;
   void restore_state(const Json& saved) override;
@@ -235,6 +248,7 @@ class EnergyTracker final : public BasicAnalyzer<Dim> {
   EnergyTracker(const Vec<Dim>& gravity, double every, const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  bool reads_fluid_after_step(double time) const override { return csv_.would_be_due(time); }
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "energy"; }
   Json save_state() const override;
@@ -265,6 +279,8 @@ class ExtremesTracker final : public BasicAnalyzer<Dim> {
   ExtremesTracker(double every, const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  // The state's largest speed and compression of the step: no fluid arrays.
+  bool reads_fluid_after_step(double) const override { return false; }
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "extremes"; }
   Json save_state() const override;
@@ -332,6 +348,7 @@ class BasicPressureProbes final : public BasicAnalyzer<Dim> {
                       const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  bool reads_fluid_after_step(double time) const override { return csv_.would_be_due(time); }
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "probes"; }
   Json save_state() const override;
@@ -363,6 +380,7 @@ class HeightGauges final : public BasicAnalyzer<Dim> {
                const std::filesystem::path& directory);
   void begin_phase(const PhaseSpec& phase, const SimulationState<Dim>& state) override;
   void after_step(const SimulationState<Dim>& state, const Vec<Dim>& body_force) override;
+  bool reads_fluid_after_step(double time) const override { return csv_.would_be_due(time); }
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "gauges"; }
   Json save_state() const override;
@@ -398,6 +416,7 @@ class PressureProfile final : public BasicAnalyzer<Dim> {
   PressureProfile(const TankGeometryOf<Dim>& geometry, double rho0, double gravity, double h,
                   int bins, const std::filesystem::path& directory);
   void after_step(const SimulationState<Dim>&, const Vec<Dim>&) override {}
+  bool reads_fluid_after_step(double) const override { return false; }
   void end_phase(const SimulationState<Dim>& state) override;
   void summarise(Json& summary) const override;
   std::string checkpoint_key() const override { return "profile"; }

@@ -55,6 +55,13 @@ class SlabDecomposition {
   // at the same step); empty on the other ranks. Collective.
   ParticleSet<Dim> gather(const ParticleSet<Dim>& fluid, int root = 0) const;
 
+  // Every wall particle's force (walls: the same static set on every rank) into
+  // whole.wall_force on root, each from the rank whose slab holds the wall's column: all the
+  // fluid within its reach lies there, owned or in the halo, so the sum is the one-process one.
+  // Collective.
+  void gather_wall_forces(const ParticleSet<Dim>& walls, ParticleSet<Dim>& whole,
+                          int root = 0) const;
+
   // Per local row: 1 where this rank owns it, 0 for a halo copy.
   const std::vector<std::uint8_t>& owned() const { return owned_; }
   std::size_t owned_count() const { return owned_count_; }

@@ -62,8 +62,21 @@ class BasicTankRun {
 
   const CaseSpec& spec() const { return spec_; }
   const TankGeometryOf<Dim>& geometry() const { return tank_geometry<Dim>(spec_); }
+  // The state this process steps: the whole fluid, or (decomposed) this rank's rows.
   SimulationState<Dim>& state() { return state_; }
   const SimulationState<Dim>& state() const { return state_; }
+  // The run's whole state as analyzers, observers, checkpoints and reports see it: state(), or
+  // on rank 0 of a decomposed run the gathered one (its fluid as of the last step that needed
+  // it, its clocks, figures and wall forces current).
+  const SimulationState<Dim>& global_state() const { return decomposition_ ? global_ : state_; }
+
+  // Steps the fluid decomposed over the communicator's ranks (issue 18; SlabDecomposition):
+  // every rank builds the same run, calls this, restore() and run() alike; only rank 0 is given
+  // analyzers, observers and a progress callback, and only rank 0 writes checkpoints. Results
+  // are those of the one-process run bit for bit. Refuses (std::invalid_argument) the schemes
+  // the decomposition does not carry yet. comm must outlive the run.
+  void decompose(const Communicator& comm);
+  const SlabDecomposition<Dim>* decomposition() const { return decomposition_.get(); }
   const SceneInfo& scene() const { return scene_; }
   const std::vector<SkinSegment>& segments() const { return segments_; }
   std::size_t current_phase() const { return phase_index_; }
@@ -98,7 +111,7 @@ class BasicTankRun {
   Json summary() const;
   const std::vector<PhaseReport>& phase_reports() const { return reports_; }
   const Integrator<Dim>& integrator() const { return integrator_; }
-  std::size_t fill_particles() const { return state_.fluid.size(); }
+  std::size_t fill_particles() const { return fluid_particles_; }
 
  private:
   void begin_phase();
@@ -115,6 +128,11 @@ class BasicTankRun {
   void checkpoint_phase_end(const std::string& finished_phase);
   // Wall time of the whole run so far, the run() in progress included.
   double elapsed_wall_seconds() const;
+  // Decomposed, collectively: global_state()'s clocks, figures and wall forces from this
+  // step, and with with_fluid its fluid gathered too. Nothing when not decomposed.
+  void refresh_global_state(bool with_fluid);
+  // Decomposed: whether an analyzer or observer on this rank reads the fluid after this step.
+  bool fluid_wanted_after_step() const;
 
   CaseSpec spec_;
   SimulationState<Dim> state_;
@@ -136,6 +154,9 @@ class BasicTankRun {
   CheckpointRecord last_checkpoint_;
   std::uint64_t checkpoint_failures_ = 0;
   std::optional<std::chrono::steady_clock::time_point> run_started_;  // set while run() runs
+  std::size_t fluid_particles_ = 0;                                   // of the whole run
+  std::unique_ptr<SlabDecomposition<Dim>> decomposition_;
+  SimulationState<Dim> global_;  // decomposed: what global_state() returns (whole on rank 0)
 };
 using TankRun = BasicTankRun<2>;
 using TankRun3 = BasicTankRun<3>;
