@@ -339,9 +339,21 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
     const int signal = received_stop_signal();
     const bool interrupted = status == 0 && !finished && signal != 0;
     if (interrupted) status = exit_status_for_signal(signal);
+    Json decomposition = Json::array();
+    if (run.decomposition()) {
+      for (const auto& load : run.decomposition()->loads()) {
+        decomposition.push_back({{"owned", load.owned},
+                                 {"halo", load.halo},
+                                 {"migrated", load.migrated},
+                                 {"halo_update_bytes", load.halo_update_bytes}});
+      }
+    }
     if (!root) return status;
     Json summary = run.summary();
     summary["ranks"] = session.size();
+    // Per rank at the end: particles owned and held as halo copies, particles sent to other
+    // slabs over the run, and the bytes one halo update after the drift sends.
+    if (!decomposition.empty()) summary["decomposition"] = decomposition;
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
     summary["build"] = build_info();
     try {

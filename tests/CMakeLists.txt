@@ -96,50 +96,56 @@ if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
 endif()
 
 # Issue 18: the slab decomposition on 1, 2 and 3 ranks (oversubscribed on 2 cores) against the
-# one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200 particles) with
-# Lennard-Jones walls, crossing 20 reorders and rebalances.
+# one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200 particles), with
+# Lennard-Jones and with Adami walls (the case's own), crossing 20 reorders and rebalances.
 if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
   add_executable(decomposition_mpi mpi/decomposition_mpi.cpp)
   target_link_libraries(decomposition_mpi PRIVATE sloshsph_mpi sloshsph_warnings)
-  foreach(ranks 1 2 3)
-    add_test(NAME decomposition_bit_identical_on_${ranks}_ranks
-      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
-              $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
-              resolution.dx=0.005)
-    # Stopped mid-phase after 300 steps, checkpointed by rank 0, continued decomposed: the
-    # whole run's final state.
-    add_test(NAME decomposition_restart_bit_identical_on_${ranks}_ranks
-      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
-              $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 300
-              --restart ${CMAKE_CURRENT_BINARY_DIR}/decomposition_restart_${ranks}
-              resolution.dx=0.005 phases.0.duration=0.03)
-    foreach(test decomposition_bit_identical_on_${ranks}_ranks
-                 decomposition_restart_bit_identical_on_${ranks}_ranks)
-      set_tests_properties(${test} PROPERTIES TIMEOUT 300
-        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
-      if(SLOSHSPH_SANITIZE MATCHES "address")
-        set_tests_properties(${test} PROPERTIES
-          ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
-      endif()
+  foreach(walls lennard_jones adami)
+    foreach(ranks 1 2 3)
+      set(stepped decomposition_${walls}_bit_identical_on_${ranks}_ranks)
+      set(restarted decomposition_${walls}_restart_bit_identical_on_${ranks}_ranks)
+      add_test(NAME ${stepped}
+        COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+                $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
+                resolution.dx=0.005 walls.model="${walls}")
+      # Stopped mid-phase after 300 steps, checkpointed by rank 0, continued decomposed: the
+      # whole run's final state.
+      add_test(NAME ${restarted}
+        COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+                $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 300
+                --restart ${CMAKE_CURRENT_BINARY_DIR}/${restarted}
+                resolution.dx=0.005 phases.0.duration=0.03 walls.model="${walls}")
+      foreach(test ${stepped} ${restarted})
+        set_tests_properties(${test} PROPERTIES TIMEOUT 300
+          ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+        if(SLOSHSPH_SANITIZE MATCHES "address")
+          set_tests_properties(${test} PROPERTIES
+            ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+        endif()
+      endforeach()
     endforeach()
   endforeach()
 endif()
 
-# Issue 18 end to end: the command line under mpiexec against one process (and the settle's
-# checkpoint continued on another rank count).
+# Issue 18 end to end: the command line under mpiexec against one process, and the settle's
+# checkpoint continued on another rank count: the study's method (Lennard-Jones walls) on 2
+# ranks continued on 1, the recommended scheme (Adami walls) on 3 continued on 2.
 if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
-  foreach(pair "2;1" "3;2")
-    list(GET pair 0 ranks)
-    list(GET pair 1 continue_ranks)
-    add_test(NAME run_on_${ranks}_ranks_writes_the_one_process_outputs
+  foreach(run "study/wingtank_30.json;study;2;1" "wingtank_30.json;recommended;3;2")
+    list(GET run 0 case)
+    list(GET run 1 scheme)
+    list(GET run 2 ranks)
+    list(GET run 3 continue_ranks)
+    set(test run_${scheme}_on_${ranks}_ranks_writes_the_one_process_outputs)
+    add_test(NAME ${test}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_on_ranks.sh $<TARGET_FILE:sloshsph>
-              ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases
-              ${CMAKE_CURRENT_BINARY_DIR}/run_on_${ranks}_ranks ${ranks} ${continue_ranks})
-    set_tests_properties(run_on_${ranks}_ranks_writes_the_one_process_outputs PROPERTIES
-      TIMEOUT 600
+              ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases/${case}
+              ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks})
+    set_tests_properties(${test} PROPERTIES TIMEOUT 600
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
     if(SLOSHSPH_SANITIZE MATCHES "address")
-      set_tests_properties(run_on_${ranks}_ranks_writes_the_one_process_outputs PROPERTIES
+      set_tests_properties(${test} PROPERTIES
         ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
     endif()
   endforeach()

@@ -28,6 +28,15 @@ TEST(Decomposition, OneRankRunIsTheWholeRunBitForBit) {
 
 // The renumbering is what keeps a decomposed run in the one-process order: a run that never
 // reorders and one that reorders every step both match their one-process twins.
+// With Adami walls the halo reaches one support farther: the dummies next to owned particles
+// take their pressures from the fluid around them.
+TEST(Decomposition, OneRankRunWithAdamiWallsIsTheWholeRunBitForBit) {
+  const SingleRankCommunicator comm;
+  const DecompositionComparison c = compare_decomposed_run(
+      parse(load_case("cases/dam_break.json", {"resolution.dx=0.01"})), comm, 300);
+  EXPECT_EQ(c.differing, 0u) << c.first_difference;
+}
+
 TEST(Decomposition, OneRankRunMatchesWithAndWithoutReorders) {
   const SingleRankCommunicator comm;
   for (const char* every : {"time.reorder_every=0", "time.reorder_every=1"}) {
@@ -60,7 +69,10 @@ TEST(Decomposition, SchemesTheHaloDoesNotCarryAreRefusedByKey) {
     return "accepted";
   };
   EXPECT_EQ(refusal_of(lennard_jones_dam_break()), "accepted");
-  EXPECT_NE(refusal_of(parse(load_case("cases/dam_break.json"))).find("/walls/model adami"),
+  EXPECT_EQ(refusal_of(parse(load_case("cases/dam_break.json"))), "accepted");  // Adami walls
+  EXPECT_NE(refusal_of(parse(load_case("cases/dam_break.json",
+                                       {"physics.kernel_correction.enabled=true"})))
+                .find("/physics/kernel_correction"),
             std::string::npos);
   EXPECT_NE(refusal_of(lennard_jones_dam_break({"physics.shifting.enabled=true"}))
                 .find("/physics/shifting"),

@@ -349,6 +349,23 @@ void SlabDecomposition<Dim>::gather_wall_forces(const ParticleSet<Dim>& walls,
   }
 }
 
+template <int Dim>
+std::vector<typename SlabDecomposition<Dim>::RankLoad> SlabDecomposition<Dim>::loads(
+    int root) const {
+  std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm_.size()));
+  const RankLoad mine{owned_count_, halo_count(), migrated_, halo_update_bytes()};
+  append_bytes(outgoing[static_cast<std::size_t>(root)], mine);
+  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  std::vector<RankLoad> all;
+  if (comm_.rank() != root) return all;
+  for (const ByteBuffer& from : incoming) {
+    std::size_t offset = 0;
+    all.emplace_back();
+    read_bytes(from, offset, all.back());
+  }
+  return all;
+}
+
 template class SlabDecomposition<2>;
 template class SlabDecomposition<3>;
 

@@ -44,7 +44,7 @@ void Integrator<Dim>::rebuild_neighbours(SimulationState<Dim>& state) {
     // Ownership, migration, on reorder steps the same renumbering as below, and the halo of
     // every particle within the candidates' radius.
     decomposition_->redistribute(state.fluid, reorder_step(state), model_.support(),
-                                 fluid_cells_per_support, model_.support() + neighbour_skin());
+                                 fluid_cells_per_support, halo_reach(state));
   } else if (reorder_step(state)) {
     // Particles that are close in space become close in memory: the pair loop then streams.
     // Cells of the support alone, so that the order (and with it every sum) is the same for
@@ -71,8 +71,6 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
     throw std::invalid_argument(std::string("a decomposed run does not yet support ") + key);
   };
   if (decomposition) {
-    if (model_.wall_model == WallModel::adami) refuse("/walls/model adami");
-    if (model_.no_slip) refuse("/walls/no_slip");
     if (model_.kernel_correction) refuse("/physics/kernel_correction");
     if (model_.viscous_correction) refuse("/physics/viscous_correction");
     if (model_.shifting) refuse("/physics/shifting");
@@ -83,6 +81,17 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
   }
   decomposition_ = decomposition;
   neighbours_built_ = false;
+}
+
+// The halo holds every particle that an owned particle's sums read, as the owner has it. The
+// fluid pairs reach the candidates' radius (a particle moves under half the skin before the
+// candidates are found anew). Adami dummies take their pressure (and no-slip velocity) from
+// the fluid within the support of each: those next to an owned particle read fluid one support
+// farther out.
+template <int Dim>
+double Integrator<Dim>::halo_reach(const SimulationState<Dim>& state) const {
+  const double fluid_pairs = model_.support() + neighbour_skin();
+  return state.boundary.size() > 0 ? fluid_pairs + model_.support() : fluid_pairs;
 }
 
 template <int Dim>

@@ -248,6 +248,7 @@ void BasicTankRun<Dim>::refresh_global_state(bool with_fluid) {
   global_.step_speed = state_.step_speed;
   global_.sound_speed = state_.sound_speed;
   decomposition_->gather_wall_forces(state_.walls, global_.walls);
+  decomposition_->gather_wall_forces(state_.boundary, global_.boundary);
   if (with_fluid) global_.fluid = decomposition_->gather(state_.fluid);
 }
 

@@ -1,5 +1,5 @@
-// Issue 18: the dam break (Lennard-Jones walls, Riemann dissipation, Molteni-Colagrossi
-// diffusion) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition must be the
+// Issue 18: the dam break (Riemann dissipation, Molteni-Colagrossi diffusion; Adami walls, or
+// others by the key=value arguments) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition must be the
 // one-process run bit for bit: every fluid array, the clock and the largest compression.
 // With --restart DIR, the run instead goes through a stop after STEPS steps, rank 0's
 // checkpoint in DIR and a continue from it (compare_decomposed_restart).
@@ -25,7 +25,6 @@ int main(int argc, char** argv) {
     const std::string cases = argv[1];
     const std::size_t steps = std::stoul(argv[2]);
     sloshsph::Json document = sloshsph::load_json_file(cases + "/dam_break.json");
-    sloshsph::apply_override(document, "walls.model=\"lennard_jones\"");
     std::string restart_directory;
     for (int i = 3; i < argc; ++i) {
       if (std::string(argv[i]) == "--restart" && i + 1 < argc) {

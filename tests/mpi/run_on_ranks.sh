@@ -1,17 +1,17 @@
 #!/bin/sh
-# Issue 18 end to end: `mpiexec -n N sloshsph run` of the study's 30 % wing tank (Lennard-Jones
-# walls) writes what the one-process run writes, byte for byte: every history, the VTU/PVD
-# series and the frames; resolved.json records the ranks; and its settled.h5 continues on
-# another rank count to the same outputs.
-# Usage: run_on_ranks.sh SLOSHSPH MPIEXEC CASES_DIR WORK_DIR RANKS CONTINUE_RANKS
+# Issue 18 end to end: `mpiexec -n N sloshsph run` of a wing-tank case (coarse and short) writes
+# what the one-process run writes, byte for byte: every history, the VTU/PVD series and the
+# frames; resolved.json records the ranks; and its settled.h5 continues on another rank count
+# to the same outputs.
+# Usage: run_on_ranks.sh SLOSHSPH MPIEXEC CASE WORK_DIR RANKS CONTINUE_RANKS
 set -eu
-bin=$1 mpiexec=$2 cases=$3 work=$4 ranks=$5 continue_ranks=$6
+bin=$1 mpiexec=$2 case=$3 work=$4 ranks=$5 continue_ranks=$6
 rm -rf "$work"
 mkdir -p "$work"
 set -- --set resolution.dx=0.03 --set phases.0.duration=0.1 --set phases.1.duration=0.1 \
   --threads 1
-"$bin" run "$cases/study/wingtank_30.json" "$@" --out "$work/one" > "$work/one.log" 2>&1
-"$mpiexec" -n "$ranks" "$bin" run "$cases/study/wingtank_30.json" "$@" --out "$work/many" \
+"$bin" run "$case" "$@" --out "$work/one" > "$work/one.log" 2>&1
+"$mpiexec" -n "$ranks" "$bin" run "$case" "$@" --out "$work/many" \
   > "$work/many.log" 2>&1
 grep -q "\"ranks\": $ranks" "$work/many/resolved.json" || {
   echo "resolved.json does not record $ranks ranks"; exit 1; }
@@ -33,10 +33,10 @@ same_outputs "$work/many"
 # The settle's checkpoint, written by rank 0 of $ranks, continued on $continue_ranks.
 cp -r "$work/many" "$work/continued"
 if [ "$continue_ranks" -gt 1 ]; then
-  "$mpiexec" -n "$continue_ranks" "$bin" run "$cases/study/wingtank_30.json" "$@" \
+  "$mpiexec" -n "$continue_ranks" "$bin" run "$case" "$@" \
     --out "$work/continued" --from "$work/continued/settled.h5" > "$work/continued.log" 2>&1
 else
-  "$bin" run "$cases/study/wingtank_30.json" "$@" --out "$work/continued" \
+  "$bin" run "$case" "$@" --out "$work/continued" \
     --from "$work/continued/settled.h5" > "$work/continued.log" 2>&1
 fi
 same_outputs "$work/continued"

@@ -62,6 +62,12 @@ class SlabDecomposition {
   void gather_wall_forces(const ParticleSet<Dim>& walls, ParticleSet<Dim>& whole,
                           int root = 0) const;
 
+  // What each rank holds and sends, gathered on root (empty elsewhere). Collective.
+  struct RankLoad {
+    std::uint64_t owned = 0, halo = 0, migrated = 0, halo_update_bytes = 0;
+  };
+  std::vector<RankLoad> loads(int root = 0) const;
+
   // Per local row: 1 where this rank owns it, 0 for a halo copy.
   const std::vector<std::uint8_t>& owned() const { return owned_; }
   std::size_t owned_count() const { return owned_count_; }

@@ -53,9 +53,9 @@ class Integrator {
   // Runs the fluid decomposed over ranks (issue 18): the state's fluid is then this rank's
   // owned particles and halo copies, and every call above is collective. Set it before
   // initialise(), on a state whose fluid the decomposition has adopted. The schemes whose
-  // per-particle passes the halo does not yet carry (Adami walls, kernel and viscous
-  // corrections, Antuono's diffusion, shifting, periodic axes) are refused with
-  // std::invalid_argument naming the case key.
+  // per-particle passes the halo does not yet carry (kernel and viscous corrections,
+  // Antuono's diffusion, shifting, periodic axes) are refused with std::invalid_argument naming
+  // the case key.
   void set_decomposition(SlabDecomposition<Dim>* decomposition);
 
   // Velocity damping with time constant tau (0: none), an aid for settling phases only: it
@@ -104,6 +104,7 @@ class Integrator {
 
  private:
   bool reorder_step(const SimulationState<Dim>& state) const;
+  double halo_reach(const SimulationState<Dim>& state) const;
   // The guard on this rank's rows, then (decomposed) its figures reduced over the ranks and a
   // stop on one rank a stop on all.
   void check_guard(SimulationState<Dim>& state, bool positions_only) const;
