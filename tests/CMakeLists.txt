@@ -130,18 +130,22 @@ endif()
 
 # Issue 18 end to end: the command line under mpiexec against one process, and the settle's
 # checkpoint continued on another rank count: the study's method (Lennard-Jones walls) on 2
-# ranks continued on 1, the recommended scheme (Adami walls) on 3 continued on 2.
+# ranks continued on 1, the recommended scheme (Adami walls) on 3 continued on 2, and the 3-D
+# wing box of the 3-D demo on 2 continued on 1.
 if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
-  foreach(run "study/wingtank_30.json;study;2;1" "wingtank_30.json;recommended;3;2")
+  foreach(run "study/wingtank_30.json;study;2;1;0.03;0.1" "wingtank_30.json;recommended;3;2;0.03;0.1"
+              "demo3d.json;wing_box_3d;2;1;0.05;0.04")
     list(GET run 0 case)
     list(GET run 1 scheme)
     list(GET run 2 ranks)
     list(GET run 3 continue_ranks)
+    list(GET run 4 dx)
+    list(GET run 5 duration)
     set(test run_${scheme}_on_${ranks}_ranks_writes_the_one_process_outputs)
     add_test(NAME ${test}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_on_ranks.sh $<TARGET_FILE:sloshsph>
               ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases/${case}
-              ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks})
+              ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks} ${dx} ${duration})
     set_tests_properties(${test} PROPERTIES TIMEOUT 600
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
     if(SLOSHSPH_SANITIZE MATCHES "address")

@@ -94,8 +94,17 @@ void SlabDecomposition<Dim>::adopt(ParticleSet<Dim>& fluid) {
   owned_count_ = n;
   slabs_drawn_ = false;
   migrated_ = 0;
+  sent_bytes_ = 0;
   send_rows_.assign(static_cast<std::size_t>(comm_.size()), {});
   receive_rows_.assign(static_cast<std::size_t>(comm_.size()), {});
+}
+
+template <int Dim>
+std::vector<ByteBuffer> SlabDecomposition<Dim>::send(std::vector<ByteBuffer> outgoing) const {
+  for (std::size_t r = 0; r < outgoing.size(); ++r) {
+    if (static_cast<int>(r) != comm_.rank()) sent_bytes_ += outgoing[r].size();
+  }
+  return comm_.exchange(std::move(outgoing));
 }
 
 template <int Dim>
@@ -214,7 +223,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
   migrated_ += owned.size() - kept.size();
   ParticleSet<Dim> staying;
   append_rows(owned, kept, staying);
-  const std::vector<ByteBuffer> arrived = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> arrived = send(std::move(outgoing));
   for (int r = 0; r < ranks; ++r) {
     if (r != me) read_rows(arrived[static_cast<std::size_t>(r)], staying, kept_keys);
   }
@@ -244,7 +253,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
       sent_keys[slot].push_back(key_[i]);
     }
   }
-  const std::vector<ByteBuffer> halo = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> halo = send(std::move(outgoing));
 
   // Owned and halo rows merged in global order.
   std::vector<std::int64_t> keys = key_;
@@ -285,7 +294,7 @@ void SlabDecomposition<Dim>::update_halo(Arrays&... arrays) const {
   for (std::size_t r = 0; r < rank_count; ++r) {
     for (const Index i : send_rows_[r]) (append_bytes(outgoing[r], arrays[i]), ...);
   }
-  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
   for (std::size_t r = 0; r < rank_count; ++r) {
     if (static_cast<int>(r) == comm_.rank()) continue;
     std::size_t offset = 0;
@@ -317,7 +326,7 @@ ParticleSet<Dim> SlabDecomposition<Dim>::gather(const ParticleSet<Dim>& fluid, i
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     if (owned_[i]) append_row(rows, fluid, i, key_[i]);
   }
-  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
   ParticleSet<Dim> all, sorted;
   if (comm_.rank() != root) return all;
   std::vector<std::int64_t> keys;
@@ -336,7 +345,7 @@ void SlabDecomposition<Dim>::gather_wall_forces(const ParticleSet<Dim>& walls,
     append_bytes(rows, static_cast<std::uint32_t>(w));
     append_bytes(rows, walls.wall_force[w]);
   }
-  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
   if (comm_.rank() != root) return;
   whole.wall_force.resize(walls.size());
   for (const ByteBuffer& from : incoming) {
@@ -353,9 +362,9 @@ template <int Dim>
 std::vector<typename SlabDecomposition<Dim>::RankLoad> SlabDecomposition<Dim>::loads(
     int root) const {
   std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm_.size()));
-  const RankLoad mine{owned_count_, halo_count(), migrated_, halo_update_bytes()};
+  const RankLoad mine{owned_count_, halo_count(), migrated_, halo_update_bytes(), sent_bytes_};
   append_bytes(outgoing[static_cast<std::size_t>(root)], mine);
-  const std::vector<ByteBuffer> incoming = comm_.exchange(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
   std::vector<RankLoad> all;
   if (comm_.rank() != root) return all;
   for (const ByteBuffer& from : incoming) {

@@ -3,13 +3,13 @@
 # what the one-process run writes, byte for byte: every history, the VTU/PVD series and the
 # frames; resolved.json records the ranks; and its settled.h5 continues on another rank count
 # to the same outputs.
-# Usage: run_on_ranks.sh SLOSHSPH MPIEXEC CASE WORK_DIR RANKS CONTINUE_RANKS
+# Usage: run_on_ranks.sh SLOSHSPH MPIEXEC CASE WORK_DIR RANKS CONTINUE_RANKS DX DURATION
 set -eu
-bin=$1 mpiexec=$2 case=$3 work=$4 ranks=$5 continue_ranks=$6
+bin=$1 mpiexec=$2 case=$3 work=$4 ranks=$5 continue_ranks=$6 dx=$7 duration=$8
 rm -rf "$work"
 mkdir -p "$work"
-set -- --set resolution.dx=0.03 --set phases.0.duration=0.1 --set phases.1.duration=0.1 \
-  --threads 1
+set -- --set resolution.dx="$dx" --set phases.0.duration="$duration" \
+  --set phases.1.duration="$duration" --threads 1
 "$bin" run "$case" "$@" --out "$work/one" > "$work/one.log" 2>&1
 "$mpiexec" -n "$ranks" "$bin" run "$case" "$@" --out "$work/many" \
   > "$work/many.log" 2>&1

@@ -65,6 +65,7 @@ class SlabDecomposition {
   // What each rank holds and sends, gathered on root (empty elsewhere). Collective.
   struct RankLoad {
     std::uint64_t owned = 0, halo = 0, migrated = 0, halo_update_bytes = 0;
+    std::uint64_t sent_bytes = 0;  // everything sent to other ranks since adopt()
   };
   std::vector<RankLoad> loads(int root = 0) const;
 
@@ -87,6 +88,8 @@ class SlabDecomposition {
   void renumber_in_cell_order(ParticleSet<Dim>& owned);
   template <class... Arrays>
   void update_halo(Arrays&... arrays) const;
+  // comm_.exchange, counting the bytes that leave this rank.
+  std::vector<ByteBuffer> send(std::vector<ByteBuffer> outgoing) const;
 
   const Communicator& comm_;
   std::vector<std::int64_t> key_;  // per local row, ascending
@@ -102,6 +105,7 @@ class SlabDecomposition {
   // rows land in.
   std::vector<std::vector<Index>> send_rows_, receive_rows_;
   std::size_t migrated_ = 0;
+  mutable std::uint64_t sent_bytes_ = 0;
 };
 
 extern template class SlabDecomposition<2>;
