@@ -155,9 +155,12 @@ std::string shell_word(const std::string& word) {
 }
 
 // The command line that continues an interrupted run from its checkpoint, ready to paste.
+// A run on several ranks is continued on as many (any count would do: the checkpoint is the
+// one-process file).
 std::string continue_command(const RunArguments& a, const std::filesystem::path& out,
-                             const std::filesystem::path& checkpoint) {
-  std::string line = "sloshsph run " + shell_word(a.case_file) + " --out " + shell_word(out);
+                             const std::filesystem::path& checkpoint, int ranks) {
+  std::string line = ranks > 1 ? "mpiexec -n " + std::to_string(ranks) + " " : std::string();
+  line += "sloshsph run " + shell_word(a.case_file) + " --out " + shell_word(out);
   for (const auto& o : a.overrides) line += " --set " + shell_word(o);
   if (a.threads > 0) line += " --threads " + std::to_string(a.threads);
   return line + " --from " + shell_word(checkpoint);
@@ -168,7 +171,7 @@ constexpr int output_error_status = 4;
 
 template <class Run>
 void report_output_error(const OutputError& e, const Run& run, const RunArguments& a,
-                         const std::filesystem::path& out) {
+                         const std::filesystem::path& out, int ranks) {
   const CheckpointRecord& good = run.last_checkpoint_record();
   if (good.file.empty()) {
     std::fprintf(stderr, "error: %s; stopped at step %llu, no checkpoint written yet\n", e.what(),
@@ -179,7 +182,7 @@ void report_output_error(const OutputError& e, const Run& run, const RunArgument
                "error: %s; stopped at step %llu; last good checkpoint %s; once there is room, "
                "continue with:\n  %s\n",
                e.what(), static_cast<unsigned long long>(run.state().step), describe(good).c_str(),
-               continue_command(a, out, good.file).c_str());
+               continue_command(a, out, good.file, ranks).c_str());
 }
 
 // What run_command reads before it knows the case's dimension.
@@ -332,7 +335,7 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
       // The histories up to the failed row are intact; a continue from the last good checkpoint
       // cuts them back to its length and writes the rest.
       printer.finish();
-      report_output_error(e, run, arguments, out);
+      report_output_error(e, run, arguments, out, session.size());
       return session.stop_all(output_error_status);
     }
     printer.finish();
@@ -360,7 +363,7 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
     try {
       write_json(out / "summary.json", summary);
     } catch (const OutputError& e) {
-      report_output_error(e, run, arguments, out);
+      report_output_error(e, run, arguments, out, session.size());
       return session.stop_all(output_error_status);
     }
     print_summary(run, summary);
@@ -382,7 +385,7 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
                      "continue with:\n  %s\n",
                      signal, static_cast<unsigned long long>(run.state().step),
                      checkpoint.string().c_str(),
-                     continue_command(arguments, out, checkpoint).c_str());
+                     continue_command(arguments, out, checkpoint, session.size()).c_str());
       }
     }
     return status;

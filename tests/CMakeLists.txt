@@ -154,3 +154,17 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
     endif()
   endforeach()
 endif()
+
+# Issue 18: a guard stop and an output error on 2 ranks, each one message and all ranks stopped.
+if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  add_test(NAME faults_on_2_ranks_stop_every_rank_with_one_message
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/faults_on_ranks.sh $<TARGET_FILE:sloshsph>
+            ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases
+            ${CMAKE_CURRENT_BINARY_DIR}/faults_on_2_ranks 2)
+  set_tests_properties(faults_on_2_ranks_stop_every_rank_with_one_message PROPERTIES TIMEOUT 300
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+  if(SLOSHSPH_SANITIZE MATCHES "address")
+    set_tests_properties(faults_on_2_ranks_stop_every_rank_with_one_message PROPERTIES
+      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+  endif()
+endif()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -116,10 +117,20 @@ void Integrator<Dim>::check_guard(SimulationState<Dim>& state, bool positions_on
     state.max_speed = comm.max(state.max_speed);
   }
   if (!comm.any(!stop.empty())) return;
-  if (stop.empty()) {
-    stop = "blow-up at step " + std::to_string(state.step) + ": stopped by another rank's guard";
+  // Every rank stops with the same message: the lowest rank's that saw an offender.
+  std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm.size()));
+  const std::string mine = stop.empty() ? std::string() : quantity + '\n' + stop;
+  for (ByteBuffer& to : outgoing) {
+    to.resize(mine.size());
+    std::memcpy(to.data(), mine.data(), mine.size());
   }
-  throw BlowUp(stop, quantity);
+  for (const ByteBuffer& from : comm.exchange(std::move(outgoing))) {
+    if (from.empty()) continue;
+    const std::string text(reinterpret_cast<const char*>(from.data()), from.size());
+    const std::size_t end_of_quantity = text.find('\n');
+    throw BlowUp(text.substr(end_of_quantity + 1), text.substr(0, end_of_quantity));
+  }
+  throw std::logic_error("guard: a stop without a message");
 }
 
 template <int Dim>
