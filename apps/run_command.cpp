@@ -349,14 +349,16 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
                                  {"halo", load.halo},
                                  {"migrated", load.migrated},
                                  {"halo_update_bytes", load.halo_update_bytes},
-                                 {"sent_bytes", load.sent_bytes}});
+                                 {"sent_bytes", load.sent_bytes},
+                                 {"waiting_seconds", load.waiting_seconds}});
       }
     }
     if (!root) return status;
     Json summary = run.summary();
     summary["ranks"] = session.size();
     // Per rank at the end: particles owned and held as halo copies, particles sent to other
-    // slabs over the run, the bytes one halo update after the drift sends, and all it sent.
+    // slabs over the run, the bytes one halo update after the drift sends, all it sent, and its
+    // time in the communicator's calls (waits for the other ranks included).
     if (!decomposition.empty()) summary["decomposition"] = decomposition;
     summary["status"] = interrupted ? "interrupted" : status == 0 ? "finished" : "blow-up";
     summary["build"] = build_info();

@@ -65,6 +65,21 @@ add_test(NAME install_and_run_by_name
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install_and_run_by_name PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
 
+# Tests run through mpiexec: Open MPI refuses root and more ranks than cores unless told (CI
+# containers run as root), and each rank gets one thread. Under the sanitizers
+# (scripts/sanitize): Open MPI 4.1 leaves about 95 blocks from MPI_Init and MPI_Finalize, on its
+# progress threads and in MCA components it has unloaded by then, so no suppression can name
+# them; every frame below main is Open MPI's. Leak checks are off for these tests alone; ASan's
+# and UBSan's other checks stay on.
+function(sloshsph_rank_test name timeout)
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout}
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
+  if(SLOSHSPH_SANITIZE MATCHES "address")
+    set_tests_properties(${name} PROPERTIES
+      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+  endif()
+endfunction()
+
 # Issue 18's groundwork: Open MPI's HDF5 (for parallel checkpoints) and VTK's IO modules, which
 # link the serial HDF5, in one process, on 2 ranks. Built where Open MPI, the hdf5-openmpi
 # package and VTK's IOHDF module are installed: Debian's libvtk9-dev pulls in the first two
@@ -82,23 +97,15 @@ if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
   add_test(NAME hdf5_mpi_and_vtk_share_a_process
     COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:hdf5_mpi_coexist>
             ${CMAKE_CURRENT_BINARY_DIR}/hdf5_mpi_coexist.h5)
-  # Open MPI refuses root and more ranks than cores unless told (CI containers run as root).
-  set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES TIMEOUT 120
-    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
-  # Under the sanitizers (scripts/sanitize): Open MPI 4.1 leaves about 95 blocks from MPI_Init
-  # and MPI_Finalize, on its progress threads and in MCA components it has unloaded by then, so
-  # no suppression can name them; every frame below main is Open MPI's. Leak checks are off
-  # for this test alone; ASan's and UBSan's other checks stay on.
-  if(SLOSHSPH_SANITIZE MATCHES "address")
-    set_tests_properties(hdf5_mpi_and_vtk_share_a_process PROPERTIES
-      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
-  endif()
+  sloshsph_rank_test(hdf5_mpi_and_vtk_share_a_process 120)
 endif()
 
-# Issue 18: the slab decomposition on 1, 2 and 3 ranks (oversubscribed on 2 cores) against the
-# one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200 particles), with
-# Lennard-Jones and with Adami walls (the case's own), crossing 20 reorders and rebalances.
 if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  # Issue 18: the slab decomposition on 1, 2 and 3 ranks (oversubscribed on 2 cores) against
+  # the one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200
+  # particles), with Lennard-Jones and with Adami walls (the case's own), crossing 20 reorders
+  # and rebalances; and stopped mid-phase after 300 steps, checkpointed by rank 0 and
+  # continued decomposed: the whole run's final state.
   add_executable(decomposition_mpi mpi/decomposition_mpi.cpp)
   target_link_libraries(decomposition_mpi PRIVATE sloshsph_mpi sloshsph_warnings)
   foreach(walls lennard_jones adami)
@@ -109,30 +116,20 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
                 $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
                 resolution.dx=0.005 walls.model="${walls}")
-      # Stopped mid-phase after 300 steps, checkpointed by rank 0, continued decomposed: the
-      # whole run's final state.
       add_test(NAME ${restarted}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
                 $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 300
                 --restart ${CMAKE_CURRENT_BINARY_DIR}/${restarted}
                 resolution.dx=0.005 phases.0.duration=0.03 walls.model="${walls}")
-      foreach(test ${stepped} ${restarted})
-        set_tests_properties(${test} PROPERTIES TIMEOUT 300
-          ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
-        if(SLOSHSPH_SANITIZE MATCHES "address")
-          set_tests_properties(${test} PROPERTIES
-            ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
-        endif()
-      endforeach()
+      sloshsph_rank_test(${stepped} 300)
+      sloshsph_rank_test(${restarted} 300)
     endforeach()
   endforeach()
-endif()
 
-# Issue 18 end to end: the command line under mpiexec against one process, and the settle's
-# checkpoint continued on another rank count: the study's method (Lennard-Jones walls) on 2
-# ranks continued on 1, the recommended scheme (Adami walls) on 3 continued on 2, and the 3-D
-# wing box of the 3-D demo on 2 continued on 1.
-if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  # The command line under mpiexec against one process, and the settle's checkpoint continued
+  # on another rank count: the study's method (Lennard-Jones walls) on 2 ranks continued on 1,
+  # the recommended scheme (Adami walls) on 3 continued on 2, and the 3-D wing box of the 3-D
+  # demo on 2 continued on 1.
   foreach(run "study/wingtank_30.json;study;2;1;0.03;0.1" "wingtank_30.json;recommended;3;2;0.03;0.1"
               "demo3d.json;wing_box_3d;2;1;0.05;0.04")
     list(GET run 0 case)
@@ -146,25 +143,13 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_on_ranks.sh $<TARGET_FILE:sloshsph>
               ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases/${case}
               ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks} ${dx} ${duration})
-    set_tests_properties(${test} PROPERTIES TIMEOUT 600
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
-    if(SLOSHSPH_SANITIZE MATCHES "address")
-      set_tests_properties(${test} PROPERTIES
-        ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
-    endif()
+    sloshsph_rank_test(${test} 600)
   endforeach()
-endif()
 
-# Issue 18: a guard stop and an output error on 2 ranks, each one message and all ranks stopped.
-if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
+  # A guard stop and an output error on 2 ranks: one message each, every rank stopped.
   add_test(NAME faults_on_2_ranks_stop_every_rank_with_one_message
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/faults_on_ranks.sh $<TARGET_FILE:sloshsph>
             ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases
             ${CMAKE_CURRENT_BINARY_DIR}/faults_on_2_ranks 2)
-  set_tests_properties(faults_on_2_ranks_stop_every_rank_with_one_message PROPERTIES TIMEOUT 300
-    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
-  if(SLOSHSPH_SANITIZE MATCHES "address")
-    set_tests_properties(faults_on_2_ranks_stop_every_rank_with_one_message PROPERTIES
-      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
-  endif()
+  sloshsph_rank_test(faults_on_2_ranks_stop_every_rank_with_one_message 300)
 endif()

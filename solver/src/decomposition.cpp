@@ -1,6 +1,7 @@
 #include "sloshsph/decomposition.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -82,6 +83,19 @@ std::vector<std::int64_t> permuted(const std::vector<std::int64_t>& keys,
   return out;
 }
 
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Runs a communicator call, adding its duration to the waits.
+template <class Call>
+auto timed(double& waiting, Call&& call) {
+  const double start = seconds_now();
+  auto result = call();
+  waiting += seconds_now() - start;
+  return result;
+}
+
 }  // namespace
 
 template <int Dim>
@@ -95,16 +109,27 @@ void SlabDecomposition<Dim>::adopt(ParticleSet<Dim>& fluid) {
   slabs_drawn_ = false;
   migrated_ = 0;
   sent_bytes_ = 0;
+  waiting_seconds_ = 0.0;
   send_rows_.assign(static_cast<std::size_t>(comm_.size()), {});
   receive_rows_.assign(static_cast<std::size_t>(comm_.size()), {});
 }
 
 template <int Dim>
-std::vector<ByteBuffer> SlabDecomposition<Dim>::send(std::vector<ByteBuffer> outgoing) const {
+std::vector<ByteBuffer> SlabDecomposition<Dim>::exchange(std::vector<ByteBuffer> outgoing) const {
   for (std::size_t r = 0; r < outgoing.size(); ++r) {
     if (static_cast<int>(r) != comm_.rank()) sent_bytes_ += outgoing[r].size();
   }
-  return comm_.exchange(std::move(outgoing));
+  return timed(waiting_seconds_, [&] { return comm_.exchange(std::move(outgoing)); });
+}
+
+template <int Dim>
+double SlabDecomposition<Dim>::max(double value) const {
+  return timed(waiting_seconds_, [&] { return comm_.max(value); });
+}
+
+template <int Dim>
+bool SlabDecomposition<Dim>::any(bool value) const {
+  return timed(waiting_seconds_, [&] { return comm_.any(value); });
 }
 
 template <int Dim>
@@ -143,10 +168,15 @@ void SlabDecomposition<Dim>::draw_slabs(const ParticleSet<Dim>& owned, double re
   for (const VecD& x : owned.position) {
     count[static_cast<std::size_t>(std::clamp(column(x), 0L, dims_[0] - 1))] += 1;
   }
-  comm_.sum(count);
+  timed(waiting_seconds_, [&] {
+    comm_.sum(count);
+    return 0;
+  });
   const std::int64_t total = std::accumulate(count.begin(), count.end(), std::int64_t{0});
   const int ranks = comm_.size();
-  first_column_.assign(static_cast<std::size_t>(ranks), 0);
+  const auto rank_count = static_cast<std::size_t>(ranks);
+
+  first_column_.assign(rank_count, 0);
   std::int64_t below = 0;  // particles in the columns before c
   long c = 0;
   for (int r = 1; r < ranks; ++r) {
@@ -223,7 +253,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
   migrated_ += owned.size() - kept.size();
   ParticleSet<Dim> staying;
   append_rows(owned, kept, staying);
-  const std::vector<ByteBuffer> arrived = send(std::move(outgoing));
+  const std::vector<ByteBuffer> arrived = exchange(std::move(outgoing));
   for (int r = 0; r < ranks; ++r) {
     if (r != me) read_rows(arrived[static_cast<std::size_t>(r)], staying, kept_keys);
   }
@@ -253,7 +283,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
       sent_keys[slot].push_back(key_[i]);
     }
   }
-  const std::vector<ByteBuffer> halo = send(std::move(outgoing));
+  const std::vector<ByteBuffer> halo = exchange(std::move(outgoing));
 
   // Owned and halo rows merged in global order.
   std::vector<std::int64_t> keys = key_;
@@ -294,7 +324,7 @@ void SlabDecomposition<Dim>::update_halo(Arrays&... arrays) const {
   for (std::size_t r = 0; r < rank_count; ++r) {
     for (const Index i : send_rows_[r]) (append_bytes(outgoing[r], arrays[i]), ...);
   }
-  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = exchange(std::move(outgoing));
   for (std::size_t r = 0; r < rank_count; ++r) {
     if (static_cast<int>(r) == comm_.rank()) continue;
     std::size_t offset = 0;
@@ -326,7 +356,7 @@ ParticleSet<Dim> SlabDecomposition<Dim>::gather(const ParticleSet<Dim>& fluid, i
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     if (owned_[i]) append_row(rows, fluid, i, key_[i]);
   }
-  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = exchange(std::move(outgoing));
   ParticleSet<Dim> all, sorted;
   if (comm_.rank() != root) return all;
   std::vector<std::int64_t> keys;
@@ -345,7 +375,7 @@ void SlabDecomposition<Dim>::gather_wall_forces(const ParticleSet<Dim>& walls,
     append_bytes(rows, static_cast<std::uint32_t>(w));
     append_bytes(rows, walls.wall_force[w]);
   }
-  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = exchange(std::move(outgoing));
   if (comm_.rank() != root) return;
   whole.wall_force.resize(walls.size());
   for (const ByteBuffer& from : incoming) {
@@ -362,9 +392,10 @@ template <int Dim>
 std::vector<typename SlabDecomposition<Dim>::RankLoad> SlabDecomposition<Dim>::loads(
     int root) const {
   std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm_.size()));
-  const RankLoad mine{owned_count_, halo_count(), migrated_, halo_update_bytes(), sent_bytes_};
+  const RankLoad mine{owned_count_,        halo_count(), migrated_,
+                      halo_update_bytes(), sent_bytes_,  waiting_seconds_};
   append_bytes(outgoing[static_cast<std::size_t>(root)], mine);
-  const std::vector<ByteBuffer> incoming = send(std::move(outgoing));
+  const std::vector<ByteBuffer> incoming = exchange(std::move(outgoing));
   std::vector<RankLoad> all;
   if (comm_.rank() != root) return all;
   for (const ByteBuffer& from : incoming) {

@@ -108,7 +108,7 @@ void Integrator<Dim>::check_guard(SimulationState<Dim>& state, bool positions_on
     stop = e.what();
     quantity = e.quantity();
   }
-  const Communicator& comm = decomposition_->communicator();
+  const SlabDecomposition<Dim>& comm = *decomposition_;
   if (!positions_only) {
     // Halo rows mirror other ranks' particles, so the maxima over the ranks are the run's.
     state.step_compression = comm.max(state.step_compression);
@@ -118,7 +118,7 @@ void Integrator<Dim>::check_guard(SimulationState<Dim>& state, bool positions_on
   }
   if (!comm.any(!stop.empty())) return;
   // Every rank stops with the same message: the lowest rank's that saw an offender.
-  std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm.size()));
+  std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm.communicator().size()));
   const std::string mine = stop.empty() ? std::string() : quantity + '\n' + stop;
   for (ByteBuffer& to : outgoing) {
     to.resize(mine.size());
@@ -168,7 +168,7 @@ void Integrator<Dim>::update_neighbours(SimulationState<Dim>& state) {
   const bool reorder = reorder_step(state);
   const auto need_rebuild = [&] {
     const bool here = rates_.neighbours_need_rebuild(state.fluid);
-    return decomposition_ ? decomposition_->communicator().any(here) : here;
+    return decomposition_ ? decomposition_->any(here) : here;
   };
   if (!walls_indexed_ || reorder || need_rebuild()) {
     if (walls_indexed_) adapt_skin(state.step - candidates_step_, !reorder);
@@ -210,8 +210,8 @@ double Integrator<Dim>::stable_dt(const SimulationState<Dim>& state) const {
     max_acceleration2 = std::max(max_acceleration2, f.acceleration[i].squaredNorm());
   }
   if (decomposition_) {
-    max_speed2 = decomposition_->communicator().max(max_speed2);
-    max_acceleration2 = decomposition_->communicator().max(max_acceleration2);
+    max_speed2 = decomposition_->max(max_speed2);
+    max_acceleration2 = decomposition_->max(max_acceleration2);
   }
   const double h = model_.h;
   double dt = control_.cfl * h / (model_.c0 + std::sqrt(max_speed2));

@@ -606,7 +606,7 @@ bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_
       while (state_.time < phase.duration * (1.0 - 1e-12)) {
         stopped_by_flag = stop_flag_ && stop_flag_->load();
         // A signal reaches the ranks at different steps: all stop at the first that saw one.
-        if (decomposition_) stopped_by_flag = decomposition_->communicator().any(stopped_by_flag);
+        if (decomposition_) stopped_by_flag = decomposition_->any(stopped_by_flag);
         if (stopped_by_flag || (max_steps && steps_run_ - first_step >= max_steps)) {
           finished = false;
           break;
@@ -622,7 +622,7 @@ bool BasicTankRun<Dim>::run(const ProgressCallback& progress, std::uint64_t max_
         // at its time already holds the new c0's densities.
         if (phase.sound_speed_at(state_.time) != state_.sound_speed) prepare_integrator(phase);
         if (decomposition_) {
-          refresh_global_state(decomposition_->communicator().any(fluid_wanted_after_step()));
+          refresh_global_state(decomposition_->any(fluid_wanted_after_step()));
         }
         const Vec<Dim> b = body_force_.at(state_.time);
         for (auto& a : analyzers_) a->after_step(global_state(), b);

@@ -108,6 +108,13 @@ TEST(VtuExport, ParticleFilesReadBackWithArraysAndTimes) {
   EXPECT_NEAR(reader->GetOutput()->GetPointData()->GetArray("pressure")->GetTuple1(0), 1000.1,
               1e-3);
   EXPECT_DOUBLE_EQ(reader->GetOutput()->GetFieldData()->GetArray("TimeValue")->GetTuple1(0), 0.1);
+  // The header's range of the time is this file's, not the first frame's (a continued run
+  // writes its first file fresh, and must write the same bytes as the uninterrupted run).
+  const std::string second = read_text(dir / "particles_00001.vtu");
+  const std::size_t time_array = second.find("Name=\"TimeValue\"");
+  ASSERT_NE(time_array, std::string::npos);
+  EXPECT_NE(second.substr(time_array, 200).find("RangeMin=\"0.1"), std::string::npos)
+      << second.substr(time_array, 200);
 }
 
 TEST(VtuExport, WallsAreWrittenOnceAsPolyLines) {

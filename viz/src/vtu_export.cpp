@@ -130,8 +130,11 @@ void ParticleVtuWriter::write(const FrameState& state, const std::filesystem::pa
     ids[i] = view.id ? view.id[i] : i;
   }
   m.time_value->SetValue(0, state.time);
-  for (vtkDataArray* a : std::initializer_list<vtkDataArray*>{
-           m.points->GetData(), m.velocity, m.pressure, m.density, m.compartment, m.id}) {
+  // Modified() drops each array's cached range, which the header's RangeMin/RangeMax come from
+  // (without it, TimeValue kept the first frame's range in every later file).
+  for (vtkDataArray* a :
+       std::initializer_list<vtkDataArray*>{m.points->GetData(), m.velocity, m.pressure, m.density,
+                                            m.compartment, m.id, m.time_value}) {
     a->Modified();
   }
   m.points->Modified();

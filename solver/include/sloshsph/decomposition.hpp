@@ -38,7 +38,8 @@ class SlabDecomposition {
   // At a neighbour rebuild, collectively: drops the halo; where reorder is set (or no slabs are
   // drawn yet) draws the slabs anew, as whole columns of the reorder grid (cells of
   // CellList::cell_size_for(reorder_radius, cells_per_radius) from the fluid's lower corner)
-  // holding equal particle counts; moves each owned particle to the rank whose slab holds its
+  // holding equal particle counts (balancing by measured speed instead was tried and lost:
+  // ARCHITECTURE.md); moves each owned particle to the rank whose slab holds its
   // column; where reorder is set, renumbers the keys in the order of the one-process reorder;
   // then gathers the halo (every particle within halo_reach of the slab) and stores owned and
   // halo rows merged in global order.
@@ -50,6 +51,11 @@ class SlabDecomposition {
   // accelerations (before the second half kick).
   void update_halo_after_drift(ParticleSet<Dim>& fluid) const;
   void update_halo_accelerations(ParticleSet<Dim>& fluid) const;
+
+  // The communicator's reductions and exchange, timed: their waits are not this rank's work.
+  double max(double value) const;
+  bool any(bool value) const;
+  std::vector<ByteBuffer> exchange(std::vector<ByteBuffer> outgoing) const;
 
   // Every rank's owned particles on root, in global order (the arrays a one-process run holds
   // at the same step); empty on the other ranks. Collective.
@@ -66,6 +72,7 @@ class SlabDecomposition {
   struct RankLoad {
     std::uint64_t owned = 0, halo = 0, migrated = 0, halo_update_bytes = 0;
     std::uint64_t sent_bytes = 0;  // everything sent to other ranks since adopt()
+    double waiting_seconds = 0.0;  // in the communicator's calls since adopt()
   };
   std::vector<RankLoad> loads(int root = 0) const;
 
@@ -88,8 +95,6 @@ class SlabDecomposition {
   void renumber_in_cell_order(ParticleSet<Dim>& owned);
   template <class... Arrays>
   void update_halo(Arrays&... arrays) const;
-  // comm_.exchange, counting the bytes that leave this rank.
-  std::vector<ByteBuffer> send(std::vector<ByteBuffer> outgoing) const;
 
   const Communicator& comm_;
   std::vector<std::int64_t> key_;  // per local row, ascending
@@ -106,6 +111,7 @@ class SlabDecomposition {
   std::vector<std::vector<Index>> send_rows_, receive_rows_;
   std::size_t migrated_ = 0;
   mutable std::uint64_t sent_bytes_ = 0;
+  mutable double waiting_seconds_ = 0.0;  // in the communicator since adopt()
 };
 
 extern template class SlabDecomposition<2>;
