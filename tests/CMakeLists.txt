@@ -108,19 +108,25 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
   # continued decomposed: the whole run's final state.
   add_executable(decomposition_mpi mpi/decomposition_mpi.cpp)
   target_link_libraries(decomposition_mpi PRIVATE sloshsph_mpi sloshsph_warnings)
-  foreach(walls lennard_jones adami)
+  # "corrected": Adami walls with the kernel correction, Antuono's diffusion and the viscous
+  # correction, whose per-particle passes widen the halo.
+  set(scheme_lennard_jones walls.model="lennard_jones")
+  set(scheme_adami walls.model="adami")
+  set(scheme_corrected walls.model="adami" physics.kernel_correction.enabled=true
+      physics.density_diffusion.formulation="antuono" physics.viscous_correction.enabled=true)
+  foreach(scheme lennard_jones adami corrected)
     foreach(ranks 1 2 3)
-      set(stepped decomposition_${walls}_bit_identical_on_${ranks}_ranks)
-      set(restarted decomposition_${walls}_restart_bit_identical_on_${ranks}_ranks)
+      set(stepped decomposition_${scheme}_bit_identical_on_${ranks}_ranks)
+      set(restarted decomposition_${scheme}_restart_bit_identical_on_${ranks}_ranks)
       add_test(NAME ${stepped}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
                 $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400
-                resolution.dx=0.005 walls.model="${walls}")
+                resolution.dx=0.005 ${scheme_${scheme}})
       add_test(NAME ${restarted}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
                 $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 300
                 --restart ${CMAKE_CURRENT_BINARY_DIR}/${restarted}
-                resolution.dx=0.005 phases.0.duration=0.03 walls.model="${walls}")
+                resolution.dx=0.005 phases.0.duration=0.03 ${scheme_${scheme}})
       sloshsph_rank_test(${stepped} 300)
       sloshsph_rank_test(${restarted} 300)
     endforeach()

@@ -56,7 +56,20 @@ TEST(Decomposition, OneRankStopCheckpointAndContinueIsTheWholeRunBitForBit) {
   EXPECT_EQ(c.differing, 0u) << c.first_difference;
 }
 
-TEST(Decomposition, SchemesTheHaloDoesNotCarryAreRefusedByKey) {
+// The per-particle passes (kernel correction, Antuono's gradients, the viscous scales) on
+// Adami walls: the halo one support wider again.
+const std::vector<std::string> corrected = {
+    "resolution.dx=0.01", "physics.kernel_correction.enabled=true",
+    "physics.density_diffusion.formulation=\"antuono\"", "physics.viscous_correction.enabled=true"};
+
+TEST(Decomposition, OneRankRunWithThePerParticlePassesIsTheWholeRunBitForBit) {
+  const SingleRankCommunicator comm;
+  const DecompositionComparison c =
+      compare_decomposed_run(parse(load_case("cases/dam_break.json", corrected)), comm, 200);
+  EXPECT_EQ(c.differing, 0u) << c.first_difference;
+}
+
+TEST(Decomposition, ShiftingIsRefusedByKey) {
   const SingleRankCommunicator comm;
   SlabDecomposition<2> decomposition(comm);
   const auto refusal_of = [&](const CaseSpec& spec) -> std::string {
@@ -70,17 +83,10 @@ TEST(Decomposition, SchemesTheHaloDoesNotCarryAreRefusedByKey) {
   };
   EXPECT_EQ(refusal_of(lennard_jones_dam_break()), "accepted");
   EXPECT_EQ(refusal_of(parse(load_case("cases/dam_break.json"))), "accepted");  // Adami walls
-  EXPECT_NE(refusal_of(parse(load_case("cases/dam_break.json",
-                                       {"physics.kernel_correction.enabled=true"})))
-                .find("/physics/kernel_correction"),
-            std::string::npos);
+  EXPECT_EQ(refusal_of(parse(load_case("cases/dam_break.json", corrected))), "accepted");
   EXPECT_NE(refusal_of(lennard_jones_dam_break({"physics.shifting.enabled=true"}))
                 .find("/physics/shifting"),
             std::string::npos);
-  EXPECT_NE(
-      refusal_of(lennard_jones_dam_break({"physics.density_diffusion.formulation=\"antuono\""}))
-          .find("antuono"),
-      std::string::npos);
 }
 
 }  // namespace

@@ -72,12 +72,9 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
     throw std::invalid_argument(std::string("a decomposed run does not yet support ") + key);
   };
   if (decomposition) {
-    if (model_.kernel_correction) refuse("/physics/kernel_correction");
-    if (model_.viscous_correction) refuse("/physics/viscous_correction");
+    // Shifting keeps the centre of gravity by a sum over all particles, which ranks would add
+    // in another order.
     if (model_.shifting) refuse("/physics/shifting");
-    if (model_.density_diffusion && model_.diffusion_form == DiffusionForm::antuono) {
-      refuse("/physics/density_diffusion/formulation antuono");
-    }
     if (box_.any()) refuse("periodic axes");
   }
   decomposition_ = decomposition;
@@ -86,13 +83,17 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
 
 // The halo holds every particle that an owned particle's sums read, as the owner has it. The
 // fluid pairs reach the candidates' radius (a particle moves under half the skin before the
-// candidates are found anew). Adami dummies take their pressure (and no-slip velocity) from
-// the fluid within the support of each: those next to an owned particle read fluid one support
-// farther out.
+// candidates are found anew). Each per-particle pass between them reaches one support farther:
+// Adami dummies take their pressure (and no-slip velocity) from the fluid around each, and the
+// kernel correction, Antuono's renormalised gradient and the viscous scale of a neighbour come
+// from that neighbour's own pairs. Halo rows that far out compute those themselves, exactly as
+// their owners do, so no further exchange is needed.
 template <int Dim>
 double Integrator<Dim>::halo_reach(const SimulationState<Dim>& state) const {
-  const double fluid_pairs = model_.support() + neighbour_skin();
-  return state.boundary.size() > 0 ? fluid_pairs + model_.support() : fluid_pairs;
+  const bool antuono = model_.density_diffusion && model_.diffusion_form == DiffusionForm::antuono;
+  const bool per_particle_pass = model_.kernel_correction || model_.viscous_correction || antuono;
+  const int passes = (state.boundary.size() > 0 ? 1 : 0) + (per_particle_pass ? 1 : 0);
+  return model_.support() + neighbour_skin() + passes * model_.support();
 }
 
 template <int Dim>

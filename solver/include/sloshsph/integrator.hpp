@@ -52,10 +52,9 @@ class Integrator {
 
   // Runs the fluid decomposed over ranks (issue 18): the state's fluid is then this rank's
   // owned particles and halo copies, and every call above is collective. Set it before
-  // initialise(), on a state whose fluid the decomposition has adopted. The schemes whose
-  // per-particle passes the halo does not yet carry (kernel and viscous corrections,
-  // Antuono's diffusion, shifting, periodic axes) are refused with std::invalid_argument naming
-  // the case key.
+  // initialise(), on a state whose fluid the decomposition has adopted. Shifting (whose
+  // centre-of-gravity sum runs over all particles) and periodic axes are refused with
+  // std::invalid_argument naming the case key.
   void set_decomposition(SlabDecomposition<Dim>* decomposition);
 
   // Velocity damping with time constant tau (0: none), an aid for settling phases only: it

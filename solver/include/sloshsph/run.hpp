@@ -73,8 +73,8 @@ class BasicTankRun {
   // Steps the fluid decomposed over the communicator's ranks (issue 18; SlabDecomposition):
   // every rank builds the same run, calls this, restore() and run() alike; only rank 0 is given
   // analyzers, observers and a progress callback, and only rank 0 writes checkpoints. Results
-  // are those of the one-process run bit for bit. Refuses (std::invalid_argument) the schemes
-  // the decomposition does not carry yet. comm must outlive the run.
+  // are those of the one-process run bit for bit. Refuses (std::invalid_argument) shifting and
+  // periodic axes (Integrator::set_decomposition). comm must outlive the run.
   void decompose(const Communicator& comm);
   const SlabDecomposition<Dim>* decomposition() const { return decomposition_.get(); }
   const SceneInfo& scene() const { return scene_; }
