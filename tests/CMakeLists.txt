@@ -101,7 +101,7 @@ if(HDF5_OPENMPI_FOUND AND TARGET VTK::IOHDF AND MPIEXEC_EXECUTABLE)
 endif()
 
 if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
-  # Issue 18: the slab decomposition on 1, 2 and 3 ranks (oversubscribed on 2 cores) against
+  # Issue 18: the slab decomposition on 1 to 4 ranks (oversubscribed on 2 cores) against
   # the one-process run, bit for bit: 400 steps of the dam break at dx = 5 mm (3,200
   # particles), with Lennard-Jones and with Adami walls (the case's own), crossing 20 reorders
   # and rebalances; and stopped mid-phase after 300 steps, checkpointed by rank 0 and
@@ -115,7 +115,7 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
   set(scheme_corrected walls.model="adami" physics.kernel_correction.enabled=true
       physics.density_diffusion.formulation="antuono" physics.viscous_correction.enabled=true)
   foreach(scheme lennard_jones adami corrected)
-    foreach(ranks 1 2 3)
+    foreach(ranks 1 2 3 4)
       set(stepped decomposition_${scheme}_bit_identical_on_${ranks}_ranks)
       set(restarted decomposition_${scheme}_restart_bit_identical_on_${ranks}_ranks)
       add_test(NAME ${stepped}
@@ -134,10 +134,10 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
 
   # The command line under mpiexec against one process, and the settle's checkpoint continued
   # on another rank count: the study's method (Lennard-Jones walls) on 2 ranks continued on 1,
-  # the recommended scheme (Adami walls) on 3 continued on 2, and the 3-D wing box of the 3-D
-  # demo on 2 continued on 1.
+  # the recommended scheme (Adami walls) on 3 and on 4 continued on 2, and the 3-D wing box of
+  # the 3-D demo on 2 continued on 1.
   foreach(run "study/wingtank_30.json;study;2;1;0.03;0.1" "wingtank_30.json;recommended;3;2;0.03;0.1"
-              "demo3d.json;wing_box_3d;2;1;0.05;0.04")
+              "wingtank_30.json;recommended;4;2;0.03;0.1" "demo3d.json;wing_box_3d;2;1;0.05;0.04")
     list(GET run 0 case)
     list(GET run 1 scheme)
     list(GET run 2 ranks)
