@@ -25,6 +25,8 @@ const Command kCommands[] = {
       --set overrides any case key, e.g. --set resolution.dx=0.01 --set phases.1.duration=2
       --from FILE.h5 continues from a checkpoint (checkpoint.h5, or settled.h5 to shake a
       settled fill with other gust parameters); see solver/CHECKPOINT.md
+      Under mpiexec -n N (or scripts/run-ranks N CASE) the fluid is split over N ranks, with
+      the same results bit for bit; see the README, "Running on several ranks"
 )"},
     {"sweep", sloshsph::app::sweep_command,
      R"(  sloshsph sweep CASE --fill 0.2:0.9:0.1|0.3,0.5 [--out DIR] [--jobs N] [--threads N] [--set ...]
