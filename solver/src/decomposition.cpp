@@ -56,18 +56,6 @@ void read_rows(const ByteBuffer& in, ParticleSet<Dim>& set, std::vector<std::int
   }
 }
 
-// The rows of `from` at `rows`, in that order, appended to `to`.
-template <int Dim>
-void append_rows(const ParticleSet<Dim>& from, const std::vector<Index>& rows,
-                 ParticleSet<Dim>& to) {
-  for_each_array(
-      [&](auto& out, const auto& in) {
-        out.reserve(out.size() + rows.size());
-        for (const Index i : rows) out.push_back(in[i]);
-      },
-      to, from);
-}
-
 // The order that sorts keys ascending (keys are unique).
 std::vector<Index> ascending_order(const std::vector<std::int64_t>& keys) {
   std::vector<Index> order(keys.size());
@@ -234,7 +222,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
     own_keys.push_back(key_[i]);
   }
   ParticleSet<Dim> owned;
-  append_rows(fluid, own_rows, owned);
+  fluid.permute(own_rows, owned);
   if (reorder || !slabs_drawn_) draw_slabs(owned, reorder_radius, cells_per_radius);
 
   // Migration: each owned particle to the rank whose slab holds its column.
@@ -252,7 +240,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
   }
   migrated_ += owned.size() - kept.size();
   ParticleSet<Dim> staying;
-  append_rows(owned, kept, staying);
+  owned.permute(kept, staying);
   const std::vector<ByteBuffer> arrived = exchange(std::move(outgoing));
   for (int r = 0; r < ranks; ++r) {
     if (r != me) read_rows(arrived[static_cast<std::size_t>(r)], staying, kept_keys);

@@ -1,7 +1,7 @@
 // Issue 18: the dam break (Riemann dissipation, Molteni-Colagrossi diffusion; Adami walls, or
-// others by the key=value arguments) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition must be the
-// one-process run bit for bit: every fluid array, the clock and the largest compression.
-// With --restart DIR, the run instead goes through a stop after STEPS steps, rank 0's
+// others by the key=value arguments) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition
+// must be the one-process run bit for bit: every fluid array, the clock and the largest
+// compression. With --restart DIR, the run instead goes through a stop after STEPS steps, rank 0's
 // checkpoint in DIR and a continue from it (compare_decomposed_restart).
 // Usage: decomposition_mpi CASES_DIR STEPS [--restart DIR] [key=value ...]; exit 0 when
 // identical.
