@@ -288,10 +288,14 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
                    sound_speeds.c_str(), ranks.c_str(), omp_get_max_threads(),
                    out.string().c_str());
       attach_case_analyzers(run, out);
-#ifdef SLOSHSPH_HAVE_VIZ
-      for (auto& observer : viz_plan.make_observers(out)) run.add_observer(std::move(observer));
-#endif
     }
+#ifdef SLOSHSPH_HAVE_VIZ
+    // On several ranks every rank writes its own VTU pieces (rank 0 the rest as well).
+    const Communicator* share_ranks = session.size() > 1 ? &session.communicator() : nullptr;
+    if (!root && viz_plan.vtu) std::filesystem::create_directories(out);
+    for (auto& observer : viz_plan.make_observers(out, share_ranks))
+      run.add_observer(std::move(observer));
+#endif
     if (arguments.from) {
       try {
         run.restore(read_checkpoint<Dim>(*arguments.from));

@@ -136,6 +136,11 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
   # on another rank count: the study's method (Lennard-Jones walls) on 2 ranks continued on 1,
   # the recommended scheme (Adami walls) on 3 and on 4 continued on 2, and the 3-D wing box of
   # the 3-D demo on 2 continued on 1.
+  if(TARGET same_particle_series)
+    set(same_series $<TARGET_FILE:same_particle_series>)
+  else()
+    set(same_series none)
+  endif()
   foreach(run "study/wingtank_30.json;study;2;1;0.03;0.1" "wingtank_30.json;recommended;3;2;0.03;0.1"
               "wingtank_30.json;recommended;4;2;0.03;0.1" "demo3d.json;wing_box_3d;2;1;0.05;0.04")
     list(GET run 0 case)
@@ -148,7 +153,8 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
     add_test(NAME ${test}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_on_ranks.sh $<TARGET_FILE:sloshsph>
               ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cases/${case}
-              ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks} ${dx} ${duration})
+              ${CMAKE_CURRENT_BINARY_DIR}/${test} ${ranks} ${continue_ranks} ${dx} ${duration}
+              ${same_series})
     sloshsph_rank_test(${test} 600)
   endforeach()
 

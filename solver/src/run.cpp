@@ -259,7 +259,7 @@ bool BasicTankRun<Dim>::fluid_wanted_after_step() const {
   }
   const bool recording = phase_index_ >= spec_.phases.size() || spec_.phases[phase_index_].record;
   for (const auto& o : observers_) {
-    if (recording && o.trigger.due(state_.time)) return true;
+    if (recording && !observes_own_share(o) && o.trigger.due(state_.time)) return true;
   }
   return false;
 }
@@ -295,11 +295,33 @@ void BasicTankRun<Dim>::prepare_integrator(const PhaseSpec& phase) {
 }
 
 template <int Dim>
-FrameState BasicTankRun<Dim>::frame_state() const {
+FrameState BasicTankRun<Dim>::frame_header() const {
   FrameState f;
   f.time = state_.time;
   f.phase = phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end";
   f.step = state_.step;
+  return f;
+}
+
+template <int Dim>
+FrameState BasicTankRun<Dim>::share_frame_state() {
+  FrameState f = frame_header();
+  const std::vector<std::uint8_t>& owned = decomposition_->owned();
+  std::vector<Index> rows;
+  rows.reserve(decomposition_->owned_count());
+  for (std::size_t i = 0; i < owned.size(); ++i) {
+    if (owned[i]) rows.push_back(static_cast<Index>(i));
+  }
+  state_.fluid.permute(rows, own_share_);
+  f.fluid = own_share_.view();
+  f.piece = decomposition_->communicator().rank();
+  f.pieces = decomposition_->communicator().size();
+  return f;
+}
+
+template <int Dim>
+FrameState BasicTankRun<Dim>::frame_state() const {
+  FrameState f = frame_header();
   const SimulationState<Dim>& whole = global_state();
   f.fluid = whole.fluid.view();
   const BasicCompartmentTally<Dim> t = tally_compartments<Dim>(geometry(), whole.fluid);
@@ -315,13 +337,17 @@ template <int Dim>
 void BasicTankRun<Dim>::notify_observers(bool force) {
   if (observers_.empty()) return;
   if (phase_index_ < spec_.phases.size() && !spec_.phases[phase_index_].record) return;
-  bool any = force;
-  for (const auto& o : observers_) any = any || o.trigger.due(state_.time);
-  if (!any) return;
-  const FrameState frame = frame_state();
+  bool gathered_due = false, share_due = false;
+  for (const auto& o : observers_) {
+    if (force || o.trigger.due(state_.time))
+      (observes_own_share(o) ? share_due : gathered_due) = true;
+  }
+  if (!gathered_due && !share_due) return;
+  const FrameState frame = gathered_due ? frame_state() : FrameState{};
+  const FrameState share = share_due ? share_frame_state() : FrameState{};
   for (auto& o : observers_) {
     if (force || o.trigger.due(state_.time)) {
-      o.observer->observe(frame);
+      o.observer->observe(observes_own_share(o) ? share : frame);
       o.trigger.advance(state_.time);
     }
   }
@@ -366,25 +392,28 @@ void BasicTankRun<Dim>::end_phase() {
 template <int Dim>
 bool BasicTankRun<Dim>::checkpoint_to(const std::string& file_name) {
   if (checkpoint_plan_.directory.empty()) return false;
-  if (decomposition_) {
-    // Rank 0 writes the gathered state: the file a one-process run writes, which any rank
-    // count continues from.
-    refresh_global_state(true);
-    if (decomposition_->communicator().rank() != 0) return true;
-  }
+  // Decomposed, rank 0 writes the gathered state: the file a one-process run writes, which any
+  // rank count continues from.
+  if (decomposition_) refresh_global_state(true);
   const std::filesystem::path file = checkpoint_plan_.directory / file_name;
-  try {
-    save_checkpoint(file);
-  } catch (const std::exception& e) {
-    ++checkpoint_failures_;
-    if (checkpoint_plan_.warn) {
-      checkpoint_plan_.warn(
-          "checkpoint not written, the run goes on: " + std::string(e.what()) + "; " +
-          (last_checkpoint_.file.empty() ? std::string("none was written before")
-                                         : "the last good one is " + describe(last_checkpoint_)));
+  bool written = true;
+  if (!decomposition_ || decomposition_->communicator().rank() == 0) {
+    try {
+      save_checkpoint(file);
+    } catch (const std::exception& e) {
+      ++checkpoint_failures_;
+      written = false;
+      if (checkpoint_plan_.warn) {
+        checkpoint_plan_.warn(
+            "checkpoint not written, the run goes on: " + std::string(e.what()) + "; " +
+            (last_checkpoint_.file.empty() ? std::string("none was written before")
+                                           : "the last good one is " + describe(last_checkpoint_)));
+      }
     }
-    return false;
   }
+  // Every rank keeps the last good checkpoint, so that whichever rank stops the run names it.
+  if (decomposition_) written = !decomposition_->any(!written);
+  if (!written) return false;
   last_checkpoint_ = {file, state_.step,
                       phase_index_ < spec_.phases.size() ? spec_.phases[phase_index_].name : "end",
                       state_.time};

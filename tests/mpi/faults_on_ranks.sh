@@ -4,6 +4,8 @@
 #   exit 3, the offender's message (the one a single process prints) once, summary "blow-up".
 # - An output rank 0 cannot write (pressures.csv is a directory): exit 4 with the file named,
 #   every rank stopped.
+# - An output only the last rank writes (its VTU piece of the first frame is a directory): the
+#   same, from that rank, once.
 # Usage: faults_on_ranks.sh SLOSHSPH MPIEXEC CASES_DIR WORK_DIR RANKS
 set -u
 bin=$1 mpiexec=$2 cases=$3 work=$4 ranks=$5
@@ -30,4 +32,14 @@ timeout 120 "$mpiexec" -n "$ranks" "$bin" run "$cases/study/wingtank_30.json" \
 status=$?
 [ "$status" -eq 4 ] || fail "unwritable output: exit $status, expected 4"
 grep -q "cannot write .*pressures.csv" "$work/unwritable.log" || fail "the file is not named"
-echo "guard stop and output error on $ranks ranks: one message each, exits 3 and 4"
+last=$((ranks - 1))
+mkdir -p "$work/unwritable_piece/particles_00000_$last.vtu"
+timeout 120 "$mpiexec" -n "$ranks" "$bin" run "$cases/study/wingtank_30.json" \
+  --set resolution.dx=0.03 --threads 1 --out "$work/unwritable_piece" \
+  > "$work/unwritable_piece.log" 2>&1
+status=$?
+[ "$status" -eq 4 ] || fail "unwritable piece: exit $status, expected 4"
+[ "$(grep -c "^error: .*particles_00000_$last.vtu" "$work/unwritable_piece.log")" -eq 1 ] ||
+  fail "the piece is not named once"
+[ ! -e "$work/unwritable_piece/particles_00000.pvtu" ] || fail "a summary names a missing piece"
+echo "guard stop and output errors on $ranks ranks: one message each, exits 3 and 4"

@@ -22,3 +22,9 @@ target_compile_definitions(sloshsph_viz_tests PRIVATE
 gtest_discover_tests(sloshsph_viz_tests
   PROPERTIES ENVIRONMENT_MODIFICATION "DISPLAY=unset:"
   DISCOVERY_TIMEOUT 60)
+
+# The MPI tests' comparison of a run's particle series on several ranks (.pvtu pieces) with the
+# one-process run's (.vtu), through VTK's readers.
+add_executable(same_particle_series same_particle_series.cpp)
+target_link_libraries(same_particle_series PRIVATE sloshsph_warnings VTK::CommonCore
+  VTK::CommonDataModel VTK::IOXML)

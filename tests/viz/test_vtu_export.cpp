@@ -6,43 +6,24 @@
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkUnstructuredGrid.h>
+#include <vtkXMLPUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridReader.h>
 
-#include <fstream>
-#include <regex>
-#include <sstream>
-
+#include "pvd_entries.hpp"
 #include "sloshsph/viz/observers.hpp"
 #include "test_support.hpp"
 
 namespace sloshsph::viz {
 namespace {
 
-std::string read_text(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::PvdEntry;
+using testing::read_text;
 
-struct PvdEntry {
-  double time;
-  std::string file;
-  std::string phase;
-};
-
-// The .pvd is plain XML; a regular expression over its DataSet lines is all a test needs.
 std::vector<PvdEntry> parse_pvd(const std::filesystem::path& file) {
   const std::string text = read_text(file);
   EXPECT_NE(text.find("<VTKFile type=\"Collection\""), std::string::npos);
   EXPECT_NE(text.find("</VTKFile>"), std::string::npos);
-  std::vector<PvdEntry> entries;
-  const std::regex dataset(R"re(<DataSet timestep="([^"]+)"[^>]*file="([^"]+)" phase="([^"]*)")re");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), dataset);
-       it != std::sregex_iterator(); ++it) {
-    entries.push_back({std::stod((*it)[1]), (*it)[2], (*it)[3]});
-  }
-  return entries;
+  return testing::pvd_entries(text);
 }
 
 TEST(VtuExport, ParticleFilesReadBackWithArraysAndTimes) {
@@ -115,6 +96,108 @@ TEST(VtuExport, ParticleFilesReadBackWithArraysAndTimes) {
   ASSERT_NE(time_array, std::string::npos);
   EXPECT_NE(second.substr(time_array, 200).find("RangeMin=\"0.1"), std::string::npos)
       << second.substr(time_array, 200);
+}
+
+// One of two ranks, in one process: the ranks take turns, so each reduction is the rank's own
+// value (rank 1 writes its pieces before rank 0 writes the summaries that name them).
+class TurnTakingRank final : public Communicator {
+ public:
+  explicit TurnTakingRank(int rank) : rank_(rank) {}
+  int rank() const override { return rank_; }
+  int size() const override { return 2; }
+  double max(double value) const override { return value; }
+  double min(double value) const override { return value; }
+  bool any(bool value) const override {
+    ++barriers;
+    return value;
+  }
+  void sum(std::vector<std::int64_t>&) const override {}
+  std::vector<ByteBuffer> exchange(std::vector<ByteBuffer> outgoing) const override {
+    return outgoing;
+  }
+  mutable int barriers = 0;
+
+ private:
+  int rank_;
+};
+
+// The particles from `first` on (count of them), as a rank holding that share would see them.
+ParticleView share_of(const ParticleView& all, std::size_t first, std::size_t count) {
+  ParticleView v = all;
+  const auto dim = static_cast<std::size_t>(all.dim);
+  v.count = count;
+  v.position += first * dim;
+  v.velocity += first * dim;
+  v.density += first;
+  v.pressure += first;
+  v.mass += first;
+  v.origin += first;
+  v.id += first;
+  return v;
+}
+
+TEST(VtuExport, RanksWritePiecesThatParaViewReadsAsOneDataSet) {
+  const auto dir = testing::scratch_dir("vtu_pieces");
+  const SceneInfo scene = testing::make_test_scene();
+  auto particles = testing::load_stored_particles();
+  const std::size_t n = particles.id.size(), split = n / 3;
+  const TurnTakingRank rank0(0), rank1(1);
+  VtuObserver first(dir, Compressor::zlib, 0.1, nullptr, &rank0);
+  VtuObserver second(dir, Compressor::zlib, 0.1, nullptr, &rank1);
+  EXPECT_TRUE(first.observes_own_share() && second.observes_own_share());
+  EXPECT_FALSE(VtuObserver(dir, Compressor::zlib, 0.1, nullptr).observes_own_share());
+  second.begin(scene);
+  EXPECT_FALSE(std::filesystem::exists(dir / "walls.vtu"));  // rank 0 writes the shared files
+  first.begin(scene);
+  EXPECT_TRUE(std::filesystem::exists(dir / "walls.vtu"));
+
+  for (const double time : {0.0, 0.1}) {
+    particles.pressure[n - 1] = 2000.0 + time;  // in rank 1's share
+    FrameState frame = testing::make_frame(particles, scene, time, "settle");
+    const ParticleView all = frame.fluid;
+    frame.pieces = 2;
+    frame.piece = 1;
+    frame.fluid = share_of(all, split, n - split);
+    second.observe(frame);
+    if (time == 0.0) {
+      EXPECT_FALSE(std::filesystem::exists(dir / "particles.pvd"));
+    }
+    frame.piece = 0;
+    frame.fluid = share_of(all, 0, split);
+    first.observe(frame);
+  }
+  EXPECT_EQ(rank0.barriers, 2);  // one per frame, before the summary
+  EXPECT_EQ(rank1.barriers, 2);
+
+  const auto entries = parse_pvd(dir / "particles.pvd");
+  ASSERT_EQ(entries.size(), 2u);
+  EXPECT_EQ(entries[1].file, "particles_00001.pvtu");
+  EXPECT_DOUBLE_EQ(entries[1].time, 0.1);
+  for (const char* piece : {"particles_00001_0.vtu", "particles_00001_1.vtu"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / piece)) << piece;
+  }
+  vtkNew<vtkXMLPUnstructuredGridReader> reader;
+  reader->SetFileName((dir / entries[1].file).string().c_str());
+  reader->Update();
+  vtkUnstructuredGrid* grid = reader->GetOutput();
+  ASSERT_EQ(grid->GetNumberOfPoints(), static_cast<vtkIdType>(n));  // both pieces, whole
+  EXPECT_EQ(grid->GetNumberOfCells(), grid->GetNumberOfPoints());
+  vtkPointData* data = grid->GetPointData();
+  for (const char* name : {"velocity", "pressure", "density", "compartment", "id"}) {
+    ASSERT_NE(data->GetArray(name), nullptr) << name;
+  }
+  EXPECT_EQ(data->GetArray("velocity")->GetNumberOfComponents(), 3);
+  EXPECT_EQ(std::string(data->GetScalars()->GetName()), "pressure");
+  for (std::size_t i = 0; i < n; ++i) {  // the pieces in rank order
+    ASSERT_EQ(data->GetArray("id")->GetTuple1(static_cast<vtkIdType>(i)),
+              static_cast<double>(particles.id[i]));
+  }
+  EXPECT_NEAR(data->GetArray("pressure")->GetTuple1(static_cast<vtkIdType>(n - 1)), 2000.1, 1e-3);
+  double point[3];
+  grid->GetPoint(static_cast<vtkIdType>(split), point);
+  EXPECT_NEAR(point[0], particles.position[2 * split], 1e-5);
+  ASSERT_NE(grid->GetFieldData()->GetArray("TimeValue"), nullptr);
+  EXPECT_DOUBLE_EQ(grid->GetFieldData()->GetArray("TimeValue")->GetTuple1(0), 0.1);
 }
 
 TEST(VtuExport, WallsAreWrittenOnceAsPolyLines) {

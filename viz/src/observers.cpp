@@ -40,23 +40,38 @@ void RunClock::restore(const Json& saved) {
 }
 
 VtuObserver::VtuObserver(std::filesystem::path out_dir, Compressor compressor, double period,
-                         std::shared_ptr<OutputTimings> timings)
+                         std::shared_ptr<OutputTimings> timings, const Communicator* ranks)
     : out_dir_(std::move(out_dir)),
       writer_(compressor),
       clock_(period),
-      timings_(std::move(timings)) {}
+      timings_(std::move(timings)),
+      ranks_(ranks) {}
 
 void VtuObserver::begin(const SceneInfo& scene) {
-  write_walls_vtu(scene, out_dir_ / "walls.vtu");
+  if (writes_shared_files()) write_walls_vtu(scene, out_dir_ / "walls.vtu");
 }
 
 void VtuObserver::observe(const FrameState& state) {
   const auto start = Clock::now();
-  const std::string file =
-      numbered_file("particles", static_cast<long long>(index_.entries().size()), ".vtu");
-  writer_.write(state, out_dir_ / file);
+  const std::string stem =
+      numbered_file("particles", static_cast<long long>(index_.entries().size()), "");
+  std::string file = stem + ".vtu";
+  if (state.pieces > 1) {
+    const auto piece_file = [&](int piece) { return stem + "_" + std::to_string(piece) + ".vtu"; };
+    writer_.write(state, out_dir_ / piece_file(state.piece));
+    // Every rank's piece is on disk before the summary and the index name it (collective).
+    ranks_->any(false);
+    file = stem + ".pvtu";
+    if (writes_shared_files()) {
+      std::vector<std::string> pieces;
+      for (int piece = 0; piece < state.pieces; ++piece) pieces.push_back(piece_file(piece));
+      writer_.write_summary(out_dir_ / file, pieces);
+    }
+  } else {
+    writer_.write(state, out_dir_ / file);
+  }
   index_.add({clock_.run_time(state), state.phase, state.time, file});
-  index_.write(out_dir_ / "particles.pvd");
+  if (writes_shared_files()) index_.write(out_dir_ / "particles.pvd");
   if (timings_) ++timings_->vtu_files, timings_->vtu_ms += milliseconds_since(start);
 }
 

@@ -84,14 +84,17 @@ OutputPlan OutputPlan::parse(ConfigNode& output) {
   return plan;
 }
 
-std::vector<ScheduledObserver> OutputPlan::make_observers(const std::filesystem::path& out_dir) {
+std::vector<ScheduledObserver> OutputPlan::make_observers(const std::filesystem::path& out_dir,
+                                                          const Communicator* ranks) {
   std::vector<ScheduledObserver> observers;
   if (!timings_) timings_ = std::make_shared<OutputTimings>();
+  vtu_pieces_ = ranks ? ranks->size() : 1;
   if (vtu) {
     observers.push_back(
-        {std::make_unique<VtuObserver>(out_dir, vtu->compressor, vtu->every, timings_),
+        {std::make_unique<VtuObserver>(out_dir, vtu->compressor, vtu->every, timings_, ranks),
          PeriodicTrigger(vtu->every)});
   }
+  if (ranks && ranks->rank() != 0) return observers;  // frames are drawn from the gathered state
   if (frames) {
     if (!context_) {
       context_ = std::make_shared<OffscreenContext>(frames->style.width, frames->style.height);
@@ -106,8 +109,12 @@ std::vector<ScheduledObserver> OutputPlan::make_observers(const std::filesystem:
 std::vector<std::string> OutputPlan::finish_run(const std::filesystem::path& out_dir) {
   std::vector<std::string> report;
   if (timings_ && timings_->vtu_files > 0) {
-    report.push_back("vtu: " + std::to_string(timings_->vtu_files) +
-                     " particles_NNNNN.vtu files, walls.vtu, particles.pvd (" +
+    const std::string series = vtu_pieces_ > 1 ? " particles_NNNNN.pvtu files of " +
+                                                     std::to_string(vtu_pieces_) +
+                                                     " pieces (particles_NNNNN_R.vtu, one per rank)"
+                                               : " particles_NNNNN.vtu files";
+    report.push_back("vtu: " + std::to_string(timings_->vtu_files) + series +
+                     ", walls.vtu, particles.pvd (" +
                      per_item(timings_->vtu_ms, timings_->vtu_files) + " per file)");
   }
   if (timings_ && timings_->frames > 0) {

@@ -141,6 +141,67 @@ void ParticleVtuWriter::write(const FrameState& state, const std::filesystem::pa
   write_or_throw(m.writer, file);
 }
 
+namespace {
+// The XML name of an array's element type (every integer array here is signed).
+std::string xml_type_name(vtkDataArray* array) {
+  const bool real = array->GetDataType() == VTK_FLOAT || array->GetDataType() == VTK_DOUBLE;
+  return (real ? "Float" : "Int") + std::to_string(8 * array->GetDataTypeSize());
+}
+
+std::string xml_escaped(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+void ParticleVtuWriter::write_summary(const std::filesystem::path& file,
+                                      const std::vector<std::string>& pieces) const {
+  const Impl& m = *impl_;
+  std::ostringstream out;
+  out << "<?xml version=\"1.0\"?>\n"
+         "<VTKFile type=\"PUnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\" "
+         "header_type=\"UInt64\">\n"
+         "  <PUnstructuredGrid GhostLevel=\"0\">\n";
+  vtkPointData* point_data = m.grid->GetPointData();
+  out << "    <PPointData Scalars=\"" << point_data->GetScalars()->GetName() << "\" Vectors=\""
+      << point_data->GetVectors()->GetName() << "\">\n";
+  for (int a = 0; a < point_data->GetNumberOfArrays(); ++a) {
+    vtkDataArray* array = point_data->GetArray(a);
+    out << "      <PDataArray type=\"" << xml_type_name(array) << "\" Name=\""
+        << xml_escaped(array->GetName()) << "\" NumberOfComponents=\""
+        << array->GetNumberOfComponents() << "\"/>\n";
+  }
+  out << "    </PPointData>\n"
+         "    <PPoints>\n"
+         "      <PDataArray type=\""
+      << xml_type_name(m.points->GetData())
+      << "\" Name=\"Points\" NumberOfComponents=\"3\"/>\n"
+         "    </PPoints>\n";
+  for (const std::string& piece : pieces) {
+    out << "    <Piece Source=\"" << xml_escaped(piece) << "\"/>\n";
+  }
+  out << "  </PUnstructuredGrid>\n</VTKFile>\n";
+  write_file_atomically(file, out.str());
+}
+
 void write_walls_vtu(const SceneInfo& scene, const std::filesystem::path& file) {
   vtkNew<vtkPoints> points;
   vtkNew<vtkCellArray> lines;
@@ -166,31 +227,6 @@ void write_walls_vtu(const SceneInfo& scene, const std::filesystem::path& file) 
   configure(writer, Compressor::zlib);
   write_or_throw(writer, file);
 }
-
-namespace {
-std::string xml_escaped(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-}  // namespace
 
 void PvdIndex::write(const std::filesystem::path& file) const {
   std::ostringstream out;

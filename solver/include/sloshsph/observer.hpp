@@ -14,6 +14,11 @@ class Observer {
   virtual void begin(const SceneInfo& /*scene*/) {}
   virtual void observe(const FrameState& state) = 0;
   virtual void end(const FrameState& /*final_state*/) {}
+  // Decomposed over ranks, an observer that answers true runs on every rank and observes that
+  // rank's own particles (FrameState::piece of FrameState::pieces: parallel output, one file
+  // per rank), with no gather; the others run on rank 0 only, on the gathered state. On one
+  // process the two are the same.
+  virtual bool observes_own_share() const { return false; }
   // Checkpointing, as for analyzers: an observer with a key has its save_state() stored in
   // checkpoints, and restore_state() lets a continued run carry on where the checkpoint was
   // (file numbering, indexes) instead of starting its outputs over.

@@ -123,6 +123,14 @@ class BasicTankRun {
   void prepare_integrator(const PhaseSpec& phase);
   void end_phase();
   void notify_observers(bool force);
+  // Decomposed: whether the observer runs on this rank's own particles (no gather).
+  bool observes_own_share(const ScheduledObserver& o) const {
+    return decomposition_ && o.observer->observes_own_share();
+  }
+  // The time, phase and step every frame carries.
+  FrameState frame_header() const;
+  // Decomposed: this rank's own particles, as rank `piece` of `pieces`.
+  FrameState share_frame_state();
   // Writes the named checkpoint; false (and a warning) when it could not be written.
   bool checkpoint_to(const std::string& file_name);
   void checkpoint_phase_end(const std::string& finished_phase);
@@ -157,6 +165,7 @@ class BasicTankRun {
   std::size_t fluid_particles_ = 0;                                   // of the whole run
   std::unique_ptr<SlabDecomposition<Dim>> decomposition_;
   SimulationState<Dim> global_;  // decomposed: what global_state() returns (whole on rank 0)
+  ParticleSet<Dim> own_share_;   // decomposed: this rank's own rows, for share observers
 };
 using TankRun = BasicTankRun<2>;
 using TankRun3 = BasicTankRun<3>;

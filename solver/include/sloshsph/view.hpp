@@ -55,6 +55,10 @@ struct FrameState {
   ParticleView fluid;
   Eigen::Vector3d centre_of_gravity{0, 0, 0};
   std::vector<double> compartment_mass;  // fluid mass now inside each compartment (per unit depth)
+  // A share frame (Observer::observes_own_share on several ranks) holds only rank `piece`'s
+  // own particles, of `pieces` ranks, and no centre of gravity or compartment masses.
+  int piece = 0;
+  int pieces = 1;
 };
 
 }  // namespace sloshsph

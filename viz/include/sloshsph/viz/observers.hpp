@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "sloshsph/communicator.hpp"
 #include "sloshsph/observer.hpp"
 #include "sloshsph/viz/frame_renderer.hpp"
 #include "sloshsph/viz/vtu_export.hpp"
@@ -37,12 +38,16 @@ class RunClock {
 };
 
 // particles_NNNNN.vtu on its trigger, walls.vtu at begin(), particles.pvd rewritten each time.
+// Given the ranks of a decomposed run (more than one), it runs on every rank: each writes its
+// own particles as particles_NNNNN_R.vtu, with no gather, and rank 0 writes walls.vtu, the
+// particles_NNNNN.pvtu that joins the pieces, and the index, which names the .pvtu files.
 class VtuObserver : public Observer {
  public:
   VtuObserver(std::filesystem::path out_dir, Compressor compressor, double period,
-              std::shared_ptr<OutputTimings> timings);
+              std::shared_ptr<OutputTimings> timings, const Communicator* ranks = nullptr);
   void begin(const SceneInfo& scene) override;
   void observe(const FrameState& state) override;
+  bool observes_own_share() const override { return ranks_ && ranks_->size() > 1; }
   // The .pvd index and the run clock: a continued run appends to the series it belongs to.
   std::string checkpoint_key() const override { return "vtu"; }
   Json save_state() const override;
@@ -54,6 +59,8 @@ class VtuObserver : public Observer {
   PvdIndex index_;
   RunClock clock_;
   std::shared_ptr<OutputTimings> timings_;
+  const Communicator* ranks_;
+  bool writes_shared_files() const { return !ranks_ || ranks_->rank() == 0; }
 };
 
 // frame_NNNNN.png on its trigger.

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "sloshsph/communicator.hpp"
 #include "sloshsph/config.hpp"
 #include "sloshsph/observer.hpp"
 #include "sloshsph/viz/frame_renderer.hpp"
@@ -44,8 +45,11 @@ class OutputPlan {
 
   bool wants_anything() const { return frames || vtu || plots; }
 
-  // Observers to attach to the run, with their triggers; out_dir must exist.
-  std::vector<ScheduledObserver> make_observers(const std::filesystem::path& out_dir);
+  // Observers to attach to the run, with their triggers; out_dir must exist. Given the ranks
+  // of a decomposed run: on rank 0 all of them, on the others those that write their own
+  // share (the VTU pieces), in the same order.
+  std::vector<ScheduledObserver> make_observers(const std::filesystem::path& out_dir,
+                                                const Communicator* ranks = nullptr);
 
   // After the run: movie from the frames (if requested) and plots from the CSV files the
   // solver wrote into out_dir (if requested). Returns lines naming what it wrote or skipped.
@@ -58,6 +62,7 @@ class OutputPlan {
  private:
   std::shared_ptr<OffscreenContext> context_;  // created on first need, one per run
   std::shared_ptr<OutputTimings> timings_;
+  int vtu_pieces_ = 1;
 };
 
 // Assembles frame_%05d.png in `dir` into movie.mp4 (ffmpeg on PATH) or movie.ogv (VTK's

@@ -1,5 +1,6 @@
 #pragma once
-// ParaView-readable output: particles_NNNNN.vtu per frame, walls.vtu once, particles.pvd index.
+// ParaView-readable output: particles_NNNNN.vtu per frame (on several ranks particles_NNNNN.pvtu
+// over one piece per rank, particles_NNNNN_R.vtu), walls.vtu once, particles.pvd index.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -23,6 +24,10 @@ class ParticleVtuWriter {
   // Point data: velocity (3 components, z = 0 in 2-D), pressure, density, compartment, id;
   // field data: TimeValue.
   void write(const FrameState& state, const std::filesystem::path& file);
+  // A .pvtu summary naming piece files (relative to it) this writer wrote, which ParaView
+  // opens as one data set: the same point arrays, declared from this writer's own.
+  void write_summary(const std::filesystem::path& file,
+                     const std::vector<std::string>& pieces) const;
 
  private:
   struct Impl;
