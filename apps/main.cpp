@@ -19,6 +19,7 @@ struct Command {
 const Command kCommands[] = {
     {"run", sloshsph::app::run_command,
      R"(  sloshsph run CASE [--out DIR] [--set path.to.key=value ...] [--threads N] [--from FILE.h5]
+                    [--balance count|cost]
       Run a case: a file, or the name of a shipped case (sloshsph run wingtank_80). Outputs
       (resolved.json, summary.json, CSV histories and whatever the case's "output" section
       asks for) go to DIR (default: runs/<case name>).
@@ -27,6 +28,8 @@ const Command kCommands[] = {
       settled fill with other gust parameters); see solver/CHECKPOINT.md
       Under mpiexec -n N (or scripts/run-ranks N CASE) the fluid is split over N ranks, with
       the same results bit for bit; see the README, "Running on several ranks"
+      --balance count|cost: on several ranks, slabs of equal particle counts (the default)
+      or of counts in proportion to each rank's measured speed
 )"},
     {"sweep", sloshsph::app::sweep_command,
      R"(  sloshsph sweep CASE --fill 0.2:0.9:0.1|0.3,0.5 [--out DIR] [--jobs N] [--threads N] [--set ...]

@@ -33,6 +33,7 @@ struct RunArguments {
   std::optional<std::filesystem::path> from;  // checkpoint to continue from
   std::vector<std::string> overrides;
   int threads = 0;
+  SlabBalance balance = SlabBalance::particle_count;  // on several ranks
 };
 
 RunArguments parse_arguments(const std::vector<std::string>& args) {
@@ -47,6 +48,15 @@ RunArguments parse_arguments(const std::vector<std::string>& args) {
       a.overrides.push_back(c.value());
     } else if (arg == "--threads") {
       a.threads = std::stoi(c.value());
+    } else if (arg == "--balance") {
+      const std::string balance = c.value();
+      if (balance == "count") {
+        a.balance = SlabBalance::particle_count;
+      } else if (balance == "cost") {
+        a.balance = SlabBalance::measured_cost;
+      } else {
+        throw ConfigError("--balance", "expects count or cost, not \"" + balance + "\"");
+      }
     } else {
       c.take_positional(a.case_file);
     }
@@ -163,6 +173,7 @@ std::string continue_command(const RunArguments& a, const std::filesystem::path&
   line += "sloshsph run " + shell_word(a.case_file) + " --out " + shell_word(out);
   for (const auto& o : a.overrides) line += " --set " + shell_word(o);
   if (a.threads > 0) line += " --threads " + std::to_string(a.threads);
+  if (ranks > 1 && a.balance == SlabBalance::measured_cost) line += " --balance cost";
   return line + " --from " + shell_word(checkpoint);
 }
 
@@ -246,7 +257,7 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
     BasicTankRun<Dim> run(spec);
     if (session.size() > 1) {
       try {
-        run.decompose(session.communicator());
+        run.decompose(session.communicator(), arguments.balance);
       } catch (const std::invalid_argument& e) {  // the same on every rank
         if (root) std::fprintf(stderr, "error: %s on %d ranks\n", e.what(), session.size());
         return 2;
@@ -354,12 +365,16 @@ int run_case(RunInputs& inputs, const std::atomic<bool>& stop_flag, const RankSe
                                  {"migrated", load.migrated},
                                  {"halo_update_bytes", load.halo_update_bytes},
                                  {"sent_bytes", load.sent_bytes},
-                                 {"waiting_seconds", load.waiting_seconds}});
+                                 {"waiting_seconds", load.waiting_seconds},
+                                 {"share", load.share}});
       }
     }
     if (!root) return status;
     Json summary = run.summary();
     summary["ranks"] = session.size();
+    if (session.size() > 1) {
+      summary["balance"] = arguments.balance == SlabBalance::measured_cost ? "cost" : "count";
+    }
     // Per rank at the end: particles owned and held as halo copies, particles sent to other
     // slabs over the run, the bytes one halo update after the drift sends, all it sent, and its
     // time in the communicator's calls (waits for the other ranks included).

@@ -131,6 +131,16 @@ if(TARGET sloshsph_mpi AND MPIEXEC_EXECUTABLE)
       sloshsph_rank_test(${restarted} 300)
     endforeach()
   endforeach()
+  # Slabs that follow the ranks' measured speeds (--balance cost) move the cuts with the timing
+  # noise; the results must not move with them.
+  foreach(ranks 2 3)
+    set(test decomposition_adami_cost_balance_bit_identical_on_${ranks}_ranks)
+    add_test(NAME ${test}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+              $<TARGET_FILE:decomposition_mpi> ${PROJECT_SOURCE_DIR}/cases 400 --balance cost
+              resolution.dx=0.005 ${scheme_adami})
+    sloshsph_rank_test(${test} 300)
+  endforeach()
 
   # The command line under mpiexec against one process, and the settle's checkpoint continued
   # on another rank count: the study's method (Lennard-Jones walls) on 2 ranks continued on 1,

@@ -54,8 +54,9 @@ inline std::size_t count_differences(const ParticleSet<2>& a, const ParticleSet<
   return differing;
 }
 
-inline DecompositionComparison compare_decomposed_run(const CaseSpec& spec,
-                                                      const Communicator& comm, std::size_t steps) {
+inline DecompositionComparison compare_decomposed_run(
+    const CaseSpec& spec, const Communicator& comm, std::size_t steps,
+    SlabBalance balance = SlabBalance::particle_count) {
   const TankRun scene(spec);
   const BodyForce<2> force = phase_body_force<2>(spec, spec.phases.front());
   BlowUpGuard<2> guard;
@@ -71,7 +72,7 @@ inline DecompositionComparison compare_decomposed_run(const CaseSpec& spec,
   out.steps = steps;
   out.time = whole.time;
   SimulationState<2> part = scene.state();
-  SlabDecomposition<2> decomposition(comm);
+  SlabDecomposition<2> decomposition(comm, balance);
   decomposition.adopt(part.fluid);
   Integrator<2> many(spec.model, spec.time, guard);
   many.set_decomposition(&decomposition);

@@ -95,6 +95,9 @@ void SlabDecomposition<Dim>::adopt(ParticleSet<Dim>& fluid) {
   owned_.assign(n, 1);
   owned_count_ = n;
   slabs_drawn_ = false;
+  share_.clear();
+  cost_.clear();
+  owned_at_draw_ = 0;
   migrated_ = 0;
   sent_bytes_ = 0;
   waiting_seconds_ = 0.0;
@@ -164,14 +167,60 @@ void SlabDecomposition<Dim>::draw_slabs(const ParticleSet<Dim>& owned, double re
   const int ranks = comm_.size();
   const auto rank_count = static_cast<std::size_t>(ranks);
 
+  share_ = next_shares();
   first_column_.assign(rank_count, 0);
   std::int64_t below = 0;  // particles in the columns before c
+  double aim = 0.0;        // the ranks' shares before r
   long c = 0;
   for (int r = 1; r < ranks; ++r) {
-    while (c < dims_[0] && below * ranks < total * r) below += count[static_cast<std::size_t>(c++)];
+    aim += share_[static_cast<std::size_t>(r - 1)];
+    const auto short_of_aim = [&] {
+      if (balance_ == SlabBalance::particle_count) return below * ranks < total * r;  // exact
+      return static_cast<double>(below) < aim * static_cast<double>(total);
+    };
+    while (c < dims_[0] && short_of_aim()) below += count[static_cast<std::size_t>(c++)];
     first_column_[static_cast<std::size_t>(r)] = c;
   }
   slabs_drawn_ = true;
+  drawn_at_seconds_ = seconds_now();
+  waiting_at_draw_ = waiting_seconds_;
+}
+
+// Measured cost: each rank's seconds of its own work per particle since the last draw, summed
+// over the ranks as integer picoseconds (an exact reduction, so every rank draws the same
+// slabs), averaged over the draws (weight 1/4 on the newest: one interval of 20 steps is noisy,
+// a core's speed varies from one to the next) and shares in proportion to the speeds, kept
+// within a factor 2 of equal.
+template <int Dim>
+std::vector<double> SlabDecomposition<Dim>::next_shares() {
+  const auto rank_count = static_cast<std::size_t>(comm_.size());
+  const std::vector<double> equal(rank_count, 1.0 / static_cast<double>(rank_count));
+  if (balance_ == SlabBalance::particle_count || !slabs_drawn_) return equal;
+  const double busy = (seconds_now() - drawn_at_seconds_) - (waiting_seconds_ - waiting_at_draw_);
+  std::vector<std::int64_t> picoseconds(rank_count, 0);
+  picoseconds[static_cast<std::size_t>(comm_.rank())] = std::max<std::int64_t>(
+      1, std::llround(1e12 * std::max(busy, 0.0) /
+                      static_cast<double>(std::max<std::size_t>(owned_at_draw_, 1))));
+  timed(waiting_seconds_, [&] {
+    comm_.sum(picoseconds);
+    return 0;
+  });
+  const bool first = cost_.empty();
+  cost_.resize(rank_count);
+  double speeds = 0.0;
+  for (std::size_t r = 0; r < rank_count; ++r) {
+    const auto measured = static_cast<double>(picoseconds[r]);
+    cost_[r] = first ? measured : 0.75 * cost_[r] + 0.25 * measured;
+    speeds += 1.0 / cost_[r];
+  }
+  std::vector<double> shares(rank_count);
+  double sum = 0.0;
+  for (std::size_t r = 0; r < rank_count; ++r) {
+    shares[r] = std::clamp(1.0 / cost_[r] / speeds, 0.5 * equal[r], 2.0 * equal[r]);
+    sum += shares[r];
+  }
+  for (double& share : shares) share /= sum;
+  return shares;
 }
 
 // The one-process reorder is a stable sort by cell: by cell, then by the old order. Every cell
@@ -223,7 +272,8 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
   }
   ParticleSet<Dim> owned;
   fluid.permute(own_rows, owned);
-  if (reorder || !slabs_drawn_) draw_slabs(owned, reorder_radius, cells_per_radius);
+  const bool drawing = reorder || !slabs_drawn_;
+  if (drawing) draw_slabs(owned, reorder_radius, cells_per_radius);
 
   // Migration: each owned particle to the rank whose slab holds its column.
   std::vector<ByteBuffer> outgoing(rank_count);
@@ -251,6 +301,7 @@ void SlabDecomposition<Dim>::redistribute(ParticleSet<Dim>& fluid, bool reorder,
     key_ = permuted(kept_keys, order);
   }
   if (reorder) renumber_in_cell_order(owned);
+  if (drawing) owned_at_draw_ = key_.size();
 
   // The halo: every owned particle within halo_reach of another rank's slab goes there, in
   // global order. Whole columns: a particle within the reach lies at most this many columns
@@ -380,8 +431,13 @@ template <int Dim>
 std::vector<typename SlabDecomposition<Dim>::RankLoad> SlabDecomposition<Dim>::loads(
     int root) const {
   std::vector<ByteBuffer> outgoing(static_cast<std::size_t>(comm_.size()));
-  const RankLoad mine{owned_count_,        halo_count(), migrated_,
-                      halo_update_bytes(), sent_bytes_,  waiting_seconds_};
+  const RankLoad mine{owned_count_,
+                      halo_count(),
+                      migrated_,
+                      halo_update_bytes(),
+                      sent_bytes_,
+                      waiting_seconds_,
+                      share_.empty() ? 0.0 : share_[static_cast<std::size_t>(comm_.rank())]};
   append_bytes(outgoing[static_cast<std::size_t>(root)], mine);
   const std::vector<ByteBuffer> incoming = exchange(std::move(outgoing));
   std::vector<RankLoad> all;

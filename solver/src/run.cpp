@@ -226,8 +226,8 @@ BasicTankRun<Dim>::BasicTankRun(const CaseSpec& spec)
 }
 
 template <int Dim>
-void BasicTankRun<Dim>::decompose(const Communicator& comm) {
-  auto decomposition = std::make_unique<SlabDecomposition<Dim>>(comm);
+void BasicTankRun<Dim>::decompose(const Communicator& comm, SlabBalance balance) {
+  auto decomposition = std::make_unique<SlabDecomposition<Dim>>(comm, balance);
   integrator_.set_decomposition(decomposition.get());  // refuses what it cannot carry
   decomposition_ = std::move(decomposition);
   global_ = state_;

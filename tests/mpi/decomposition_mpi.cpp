@@ -2,9 +2,10 @@
 // others by the key=value arguments) stepped on the ranks of MPI_COMM_WORLD as a slab decomposition
 // must be the one-process run bit for bit: every fluid array, the clock and the largest
 // compression. With --restart DIR, the run instead goes through a stop after STEPS steps, rank 0's
-// checkpoint in DIR and a continue from it (compare_decomposed_restart).
-// Usage: decomposition_mpi CASES_DIR STEPS [--restart DIR] [key=value ...]; exit 0 when
-// identical.
+// checkpoint in DIR and a continue from it (compare_decomposed_restart). With --balance cost the
+// slabs follow the ranks' measured speeds instead of equal counts (SlabBalance::measured_cost).
+// Usage: decomposition_mpi CASES_DIR STEPS [--restart DIR] [--balance cost] [key=value ...];
+// exit 0 when identical.
 #include <mpi.h>
 
 #include <algorithm>
@@ -26,9 +27,13 @@ int main(int argc, char** argv) {
     const std::size_t steps = std::stoul(argv[2]);
     sloshsph::Json document = sloshsph::load_json_file(cases + "/dam_break.json");
     std::string restart_directory;
+    sloshsph::SlabBalance balance = sloshsph::SlabBalance::particle_count;
     for (int i = 3; i < argc; ++i) {
       if (std::string(argv[i]) == "--restart" && i + 1 < argc) {
         restart_directory = argv[++i];
+      } else if (std::string(argv[i]) == "--balance" && i + 1 < argc) {
+        if (std::string(argv[++i]) != "cost") throw std::invalid_argument("--balance cost");
+        balance = sloshsph::SlabBalance::measured_cost;
       } else {
         sloshsph::apply_override(document, argv[i]);
       }
@@ -41,7 +46,7 @@ int main(int argc, char** argv) {
     }
     const auto result =
         restart_directory.empty()
-            ? sloshsph::testing::compare_decomposed_run(spec, comm, steps)
+            ? sloshsph::testing::compare_decomposed_run(spec, comm, steps, balance)
             : sloshsph::testing::compare_decomposed_restart(spec, comm, steps, restart_directory);
     // Every rank's figures, in rank order.
     for (int r = 0; r < comm.size(); ++r) {

@@ -5,7 +5,7 @@
 # - An output rank 0 cannot write (pressures.csv is a directory): exit 4 with the file named,
 #   every rank stopped.
 # - An output only the last rank writes (its VTU piece of the first frame is a directory): the
-#   same, from that rank, once.
+#   same, from that rank, once, naming the last good checkpoint, without VTK's own report.
 # Usage: faults_on_ranks.sh SLOSHSPH MPIEXEC CASES_DIR WORK_DIR RANKS
 set -u
 bin=$1 mpiexec=$2 cases=$3 work=$4 ranks=$5
@@ -41,5 +41,9 @@ status=$?
 [ "$status" -eq 4 ] || fail "unwritable piece: exit $status, expected 4"
 [ "$(grep -c "^error: .*particles_00000_$last.vtu" "$work/unwritable_piece.log")" -eq 1 ] ||
   fail "the piece is not named once"
+grep -q "last good checkpoint .*checkpoint.h5" "$work/unwritable_piece.log" ||
+  fail "the last rank does not name the last good checkpoint"
 [ ! -e "$work/unwritable_piece/particles_00000.pvtu" ] || fail "a summary names a missing piece"
+! grep -q "vtkXMLUnstructuredGridWriter\|vtkCompositeDataPipeline" "$work/unwritable_piece.log" ||
+  fail "VTK's own error report printed besides the message"
 echo "guard stop and output errors on $ranks ranks: one message each, exits 3 and 4"

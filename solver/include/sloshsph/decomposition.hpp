@@ -22,13 +22,26 @@
 
 namespace sloshsph {
 
+// How the slabs share the fluid when they are redrawn (every reorder). Neither changes a result:
+// who holds which particle changes no sum.
+enum class SlabBalance {
+  particle_count,  // equal particle counts
+  // Particle counts in proportion to each rank's measured speed: its own work between draws
+  // (wall time less the waits in the communicator: pair loops, copies, and on rank 0 the
+  // analyzers and outputs) per particle it owned, averaged over the draws.
+  measured_cost,
+};
+
 template <int Dim>
 class SlabDecomposition {
  public:
   using VecD = Vec<Dim>;
 
-  explicit SlabDecomposition(const Communicator& communicator) : comm_(communicator) {}
+  explicit SlabDecomposition(const Communicator& communicator,
+                             SlabBalance balance = SlabBalance::particle_count)
+      : comm_(communicator), balance_(balance) {}
   const Communicator& communicator() const { return comm_; }
+  SlabBalance balance() const { return balance_; }
 
   // Takes over a fluid set that every rank holds whole and alike (the scene as built, or a
   // checkpoint read on every rank): its order is the global order. Rank 0 keeps it all, the
@@ -38,9 +51,8 @@ class SlabDecomposition {
   // At a neighbour rebuild, collectively: drops the halo; where reorder is set (or no slabs are
   // drawn yet) draws the slabs anew, as whole columns of the reorder grid (cells of
   // CellList::cell_size_for(reorder_radius, cells_per_radius) from the fluid's lower corner)
-  // holding equal particle counts (balancing by measured speed instead was tried and lost:
-  // ARCHITECTURE.md); moves each owned particle to the rank whose slab holds its
-  // column; where reorder is set, renumbers the keys in the order of the one-process reorder;
+  // holding the balance's particle counts; moves each owned particle to the rank whose slab holds
+  // its column; where reorder is set, renumbers the keys in the order of the one-process reorder;
   // then gathers the halo (every particle within halo_reach of the slab) and stores owned and
   // halo rows merged in global order.
   void redistribute(ParticleSet<Dim>& fluid, bool reorder, double reorder_radius,
@@ -73,6 +85,7 @@ class SlabDecomposition {
     std::uint64_t owned = 0, halo = 0, migrated = 0, halo_update_bytes = 0;
     std::uint64_t sent_bytes = 0;  // everything sent to other ranks since adopt()
     double waiting_seconds = 0.0;  // in the communicator's calls since adopt()
+    double share = 0.0;            // of the fluid, as the last draw of the slabs aimed
   };
   std::vector<RankLoad> loads(int root = 0) const;
 
@@ -96,7 +109,17 @@ class SlabDecomposition {
   template <class... Arrays>
   void update_halo(Arrays&... arrays) const;
 
+  // Each rank's share of the particles for the next draw (measured_cost: from the speeds).
+  std::vector<double> next_shares();
+
   const Communicator& comm_;
+  SlabBalance balance_;
+  std::vector<double> share_;  // per rank, as the last draw aimed
+  std::vector<double> cost_;   // measured_cost: per rank, picoseconds per particle, averaged
+  // The measurement since the last draw: when it was, the waits then, the particles owned.
+  double drawn_at_seconds_ = 0.0;
+  double waiting_at_draw_ = 0.0;
+  std::size_t owned_at_draw_ = 0;
   std::vector<std::int64_t> key_;  // per local row, ascending
   std::vector<std::uint8_t> owned_;
   std::size_t owned_count_ = 0;

@@ -72,10 +72,11 @@ class BasicTankRun {
 
   // Steps the fluid decomposed over the communicator's ranks (issue 18; SlabDecomposition):
   // every rank builds the same run, calls this, restore() and run() alike; only rank 0 is given
-  // analyzers, observers and a progress callback, and only rank 0 writes checkpoints. Results
-  // are those of the one-process run bit for bit. Refuses (std::invalid_argument) shifting and
-  // periodic axes (Integrator::set_decomposition). comm must outlive the run.
-  void decompose(const Communicator& comm);
+  // analyzers, the observers of the gathered state and a progress callback (every rank those
+  // that observe their own share), and only rank 0 writes checkpoints. Results are those of
+  // the one-process run bit for bit, whatever the balance. Refuses (std::invalid_argument)
+  // shifting and periodic axes (Integrator::set_decomposition). comm must outlive the run.
+  void decompose(const Communicator& comm, SlabBalance balance = SlabBalance::particle_count);
   const SlabDecomposition<Dim>* decomposition() const { return decomposition_.get(); }
   const SceneInfo& scene() const { return scene_; }
   const std::vector<SkinSegment>& segments() const { return segments_; }
