@@ -78,6 +78,8 @@ void Integrator<Dim>::set_decomposition(SlabDecomposition<Dim>* decomposition) {
     if (box_.any()) refuse("periodic axes");
   }
   decomposition_ = decomposition;
+  // A halo copy's density rate and fluid-pair acceleration are its owner's (halo updates).
+  rates_.set_owned_rows(decomposition ? &decomposition->owned() : nullptr);
   neighbours_built_ = false;
 }
 

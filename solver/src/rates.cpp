@@ -289,6 +289,32 @@ void PairFactorCache::prepare(const NeighbourList<2>& list) {
 
 namespace {
 
+// The runs of rows in [first, last) that a decomposed rank owns (all of them when owned is
+// null): a halo copy's rates are its owner's, which the halo update brings.
+class OwnedRuns {
+ public:
+  OwnedRuns(std::size_t first, std::size_t last, const std::vector<std::uint8_t>* owned)
+      : at_(first), last_(last), owned_(owned) {}
+  bool next(std::size_t& begin, std::size_t& end) {
+    if (owned_) {
+      while (at_ < last_ && !(*owned_)[at_]) ++at_;
+    }
+    if (at_ >= last_) return false;
+    begin = at_;
+    if (owned_) {
+      while (at_ < last_ && (*owned_)[at_]) ++at_;
+    } else {
+      at_ = last_;
+    }
+    end = at_;
+    return true;
+  }
+
+ private:
+  std::size_t at_, last_;
+  const std::vector<std::uint8_t>* owned_;
+};
+
 namespace baseline {
 #define SLOSHSPH_LANES_AVX2 0
 #include "rates_lanes.inc"
@@ -801,21 +827,23 @@ void RateEvaluator<Dim>::evaluate_density_rate(ParticleSet<Dim>& fluid,
   // results do not depend on who takes which, and a core slowed by other work takes fewer.
 #pragma omp parallel for schedule(dynamic)
     for (std::size_t c = 0; c < chunk_count; ++c) {
-      const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
-      if (periodic) {
-        for (std::size_t a = first; a < last; ++a) {
-          density_rate[a] = fluid_density_rate<Loop, Dim, true>(a, neighbours_.of(a), arrays, terms,
-                                                                hydrostatic_gradient, kernel, box_);
-        }
-      } else if constexpr (Dim == 2) {
-        const auto range =
-            density_rate_range_for<Loop, std::decay_t<decltype(kernel)>>(cached, corrected);
-        range(first, last, neighbours_, packed, gradient, terms, hydrostatic_gradient, kernel,
-              pair_factors_, matrices, density_rate);
-      } else {
-        for (std::size_t a = first; a < last; ++a) {
-          density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,
-                                                          hydrostatic_gradient, kernel);
+      OwnedRuns runs(c * chunk_size, std::min(n, (c + 1) * chunk_size), owned_);
+      for (std::size_t first = 0, last = 0; runs.next(first, last);) {
+        if (periodic) {
+          for (std::size_t a = first; a < last; ++a) {
+            density_rate[a] = fluid_density_rate<Loop, Dim, true>(
+                a, neighbours_.of(a), arrays, terms, hydrostatic_gradient, kernel, box_);
+          }
+        } else if constexpr (Dim == 2) {
+          const auto range =
+              density_rate_range_for<Loop, std::decay_t<decltype(kernel)>>(cached, corrected);
+          range(first, last, neighbours_, packed, gradient, terms, hydrostatic_gradient, kernel,
+                pair_factors_, matrices, density_rate);
+        } else {
+          for (std::size_t a = first; a < last; ++a) {
+            density_rate[a] = fluid_density_rate<Loop, Dim>(a, neighbours_.of(a), arrays, terms,
+                                                            hydrostatic_gradient, kernel);
+          }
         }
       }
     }
@@ -974,31 +1002,35 @@ void RateEvaluator<Dim>::evaluate_acceleration(ParticleSet<Dim>& fluid, Particle
         // dynamically, as in the density loop.
 #pragma omp parallel for schedule(dynamic)
             for (std::size_t c = 0; c < chunk_count; ++c) {
-              const std::size_t first = c * chunk_size, last = std::min(n, first + chunk_size);
-              if (lanes) {
-                if constexpr (Dim == 2) {
-                  const LaneExtras extras{corrected ? correction_[0].data() : nullptr,
-                                          viscous_corrected ? viscous_scale_.data() : nullptr};
-                  if (corrected) {
-                    acceleration_range<A, L, true>(first, last, neighbours_, packed, extras, terms,
-                                                   kernel, pair_factors_, out);
-                  } else {
-                    acceleration_range<A, L, false>(first, last, neighbours_, packed, extras, terms,
-                                                    kernel, pair_factors_, out);
+              const std::size_t chunk_first = c * chunk_size;
+              const std::size_t chunk_last = std::min(n, chunk_first + chunk_size);
+              OwnedRuns runs(chunk_first, chunk_last, owned_);
+              for (std::size_t first = 0, last = 0; runs.next(first, last);) {
+                if (lanes) {
+                  if constexpr (Dim == 2) {
+                    const LaneExtras extras{corrected ? correction_[0].data() : nullptr,
+                                            viscous_corrected ? viscous_scale_.data() : nullptr};
+                    if (corrected) {
+                      acceleration_range<A, L, true>(first, last, neighbours_, packed, extras,
+                                                     terms, kernel, pair_factors_, out);
+                    } else {
+                      acceleration_range<A, L, false>(first, last, neighbours_, packed, extras,
+                                                      terms, kernel, pair_factors_, out);
+                    }
                   }
-                }
-              } else if (periodic) {
-                if (corrected) {
-                  one_pair_loop.template operator()<true, true>(first, last);
+                } else if (periodic) {
+                  if (corrected) {
+                    one_pair_loop.template operator()<true, true>(first, last);
+                  } else {
+                    one_pair_loop.template operator()<true, false>(first, last);
+                  }
+                } else if (corrected) {
+                  one_pair_loop.template operator()<false, true>(first, last);
                 } else {
-                  one_pair_loop.template operator()<true, false>(first, last);
+                  one_pair_loop.template operator()<false, false>(first, last);
                 }
-              } else if (corrected) {
-                one_pair_loop.template operator()<false, true>(first, last);
-              } else {
-                one_pair_loop.template operator()<false, false>(first, last);
               }
-              add_walls(c, first, last);
+              add_walls(c, chunk_first, chunk_last);
             }
           });
         });

@@ -68,6 +68,13 @@ class RateEvaluator {
   // list is the same as a fresh build's (same pairs, same order, same factors).
   void refresh_neighbours(const ParticleSet<Dim>& fluid);
 
+  // Decomposed (issue 18): per row, 1 where this rank owns the particle, 0 for a halo copy,
+  // whose density rate and fluid-pair acceleration its owner computes and the halo update
+  // brings (the vector is the decomposition's, current at every evaluation; null: every row).
+  // Halo rows still take their wall pairs (their reactions belong to this rank's walls) and
+  // every per-particle pass (corrections, gradients) their neighbours read.
+  void set_owned_rows(const std::vector<std::uint8_t>* owned) { owned_ = owned; }
+
   // Fills fluid.density_rate (continuity and, if enabled, density diffusion) from the listed
   // pairs. Kept apart from the accelerations so that the integrator can drift density with the
   // mid-step velocity, which keeps the density-velocity coupling symplectic (stable).
@@ -122,6 +129,7 @@ class RateEvaluator {
 
  private:
   ModelParameters model_;
+  const std::vector<std::uint8_t>* owned_ = nullptr;  // set_owned_rows
   PeriodicBox<Dim> box_;
   NeighbourList<Dim> neighbours_;
   double skin_ = 0.0;  // of the last candidate build
