@@ -10,7 +10,7 @@
 // sums the same pairs in the same order on any rank count, and the run is the same bit for bit.
 //
 // The integrator calls it (Integrator::set_decomposition): redistribute() at each neighbour
-// rebuild (ownership, migration, on reorder steps the load balance by particle count and the
+// rebuild (ownership, migration, on reorder steps the load balance (SlabBalance) and the
 // renumbering, then a new halo), the halo updates after the drift and after the accelerations,
 // and the communicator's exact reductions for dt, the rebuild test and the guard.
 #include <array>
@@ -41,7 +41,6 @@ class SlabDecomposition {
                              SlabBalance balance = SlabBalance::particle_count)
       : comm_(communicator), balance_(balance) {}
   const Communicator& communicator() const { return comm_; }
-  SlabBalance balance() const { return balance_; }
 
   // Takes over a fluid set that every rank holds whole and alike (the scene as built, or a
   // checkpoint read on every rank): its order is the global order. Rank 0 keeps it all, the
